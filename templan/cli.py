@@ -744,7 +744,7 @@ def show(model: str, compact: bool, as_json: bool) -> None:
     if as_json:
         emit_json(
             {
-                "model": tem.notation(),
+                "model": tem.notation(compact=compact),
                 "actions": list(tem.actions),
                 "count": tem.count(),
                 "nodes": _tree_nodes(tem),
@@ -1149,7 +1149,7 @@ def teach(
             compact=compact,
         )
         if as_json:
-            emit_json({"model": result.notation(), "n_demos": result.n_demos})
+            emit_json({"model": result.notation(compact=compact), "n_demos": result.n_demos})
         else:
             click.echo(result.notation(compact=compact))
         return
@@ -1244,7 +1244,7 @@ def explain(model: str, compact: bool, as_json: bool) -> None:
     target = source.domain if source.domain is not None else source.model
     text = explain_model(target).rstrip("\n")
     if as_json:
-        emit_json({"model": source.model.notation(), "explanation": text.splitlines()})
+        emit_json({"model": source.model.notation(compact=compact), "explanation": text.splitlines()})
     else:
         click.echo(text)
 

@@ -348,6 +348,12 @@ def test_show_notation_string_stdin_and_json() -> None:
     }
 
 
+def test_compact_json_output_is_compact() -> None:
+    assert json.loads(run("show", "--compact", "--json", "<{ab}c>").stdout)["model"] == "<{ab}c>"
+    explained = json.loads(run("explain", "--compact", "--json", "<{ab}c>").stdout)
+    assert explained["model"] == "<{ab}c>"
+
+
 def test_show_falls_back_to_ascii_when_stdout_cannot_encode_boxes() -> None:
     result = run_process("show", "<{a b} c>", env={"PYTHONIOENCODING": "cp1252"})
     assert result.returncode == 0
