@@ -40,7 +40,13 @@ def bench(n: int) -> dict[str, tuple[float, float, float]]:
     out["learn (3 demos)"] = time_call(lambda: templan.learn(demos), repeat=repeat)
     out["accepts"] = time_call(lambda: model.accepts(plan), repeat=repeat)
     out["check (invalid)"] = time_call(lambda: model.check(bad), repeat=repeat)
-    out["count"] = time_call(model.count, repeat=repeat)
+
+    def uncounted() -> templan.TEM:
+        model._tree.cache.clear()  # count() is computed once per model, then cached
+        return model
+
+    out["count"] = time_call(lambda m: m.count(), setup=uncounted, repeat=repeat)
+    out["count (cached)"] = time_call(model.count, repeat=repeat)
     out["sample"] = time_call(lambda: model.sample(rng), repeat=repeat)
     twin = templan.learn(model.teaching_set()[::-1])  # equal, other canonical order
     assert twin == model and twin.actions != model.actions

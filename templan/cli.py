@@ -394,15 +394,17 @@ def _locate(err: DemoError, sources: Sequence[DemoSource], sanitize: bool) -> st
         return str(err)
     for source in sources:
         if k < len(source):
-            hint = err.hint
-            if "bad action name" in err.reason and not sanitize:
-                hint = (hint + "; " if hint else "") + "--sanitize replaces them by '_'"
-            local = DemoError(
-                err.reason, demo=k, position=err.position, action=err.action, hint=hint
-            )
-            return source.describe(local)
+            return source.describe(_with_hint(err, k, sanitize))
         k -= len(source)
     return str(err)  # pragma: no cover - the error is always about a demo we gave
+
+
+def _with_hint(err: DemoError, k: int, sanitize: bool) -> DemoError:
+    """`err` about demo `k` of its file, suggesting --sanitize for bad names."""
+    hint = err.hint
+    if "bad action name" in err.reason and not sanitize:
+        hint = (hint + "; " if hint else "") + "--sanitize replaces them by '_'"
+    return DemoError(err.reason, demo=k, position=err.position, action=err.action, hint=hint)
 
 
 def _write_atomic(path: str, text: str) -> None:
@@ -549,8 +551,7 @@ def learn(
       templan learn --engine dask --scheduler tcp://10.0.0.5:8786 logs/*.csv
       templan learn demos.txt --floating auto --outliers 1
     """
-    from .learn import learn as learn_model
-    from .readers import guess_format, read_demos
+    from .readers import guess_format
 
     if demos.count("-") > 1:
         raise click.UsageError("standard input (-) can be read only once")
@@ -584,15 +585,11 @@ def learn(
         raise click.UsageError("--scheduler and --partitions go with --engine dask")
     if delimiter in ("\\t", "tab", "TAB"):
         delimiter = "\t"
-    sources: list[DemoSource] = []
+    inputs: list[tuple[str, str]] = []  # (path, format)
     for path in demos:
         kind = guess_format(path) if fmt == "auto" else fmt
-        size = None
-        if path != "-" and not path.endswith(".gz"):
-            size = os.path.getsize(path)
-        label = "<stdin>" if path == "-" else path
         _check_options(
-            label,
+            "<stdin>" if path == "-" else path,
             kind,
             compact=compact,
             case=case,
@@ -600,28 +597,19 @@ def learn(
             timestamp=timestamp,
             delimiter=delimiter,
         )
-        with Progress(f"reading {label}", size, enabled=size is not None) as bar:
-            options: dict[str, Any] = {
-                "compact": compact,
-                "case": case,
-                "activity": activity,
-                "timestamp": timestamp,
-                "delimiter": delimiter,
-                "sanitize": sanitize,
-                "progress": bar.update if bar.enabled else None,
-            }
-            sources.append(read_demos(path, format=kind, **options))
-    total = sum(len(s) for s in sources)
-
-    def every_demo() -> Iterator[list[str]]:
-        for source in sources:
-            yield from source.demos
-
-    with Progress("learning", total) as bar:
-        try:
-            model = learn_model(bar.iterate(every_demo()), **robust)
-        except DemoError as err:
-            raise DemoError(_locate(err, sources, sanitize)) from None
+        inputs.append((path, kind))
+    options: dict[str, Any] = {
+        "compact": compact,
+        "case": case,
+        "activity": activity,
+        "timestamp": timestamp,
+        "delimiter": delimiter,
+        "sanitize": sanitize,
+    }
+    if robust:
+        model = _learn_robust(inputs, options, robust, sanitize)
+    else:
+        model = _learn_streaming(inputs, options, sanitize)
     if robust:
         from .robust import report_dict, report_text
 
@@ -632,6 +620,74 @@ def learn(
             click.echo(report_text(model).rstrip("\n"), err=True)
         return
     _print_learned(model, output, as_json, compact)
+
+
+def _file_size(path: str, kind: str) -> int | None:
+    """Bytes a streaming read of `path` goes through (CSV: two passes), if known."""
+    if path == "-" or path.endswith(".gz"):
+        return None
+    return os.path.getsize(path) * (2 if kind == "csv" else 1)
+
+
+def _learn_streaming(
+    inputs: Sequence[tuple[str, str]], options: dict[str, Any], sanitize: bool
+) -> Any:
+    """Learn from every demo of `inputs`, reading the files as learning goes.
+
+    Memory holds the model and the demo being read (see
+    :func:`templan.readers.iter_demos`), never the whole log.
+    """
+    from .learn import learn as learn_model
+    from .readers import iter_demos
+
+    sizes = [_file_size(path, kind) for path, kind in inputs]
+    total = None if None in sizes else sum(s or 0 for s in sizes)
+    current: list[Any] = [None, None, -1]  # label, record, index of the demo being learned
+
+    with Progress("learning", total) as bar:
+        progress = bar.update if bar.enabled and total is not None else None
+
+        def every_demo() -> Iterator[list[str]]:
+            for path, kind in inputs:
+                current[0] = "<stdin>" if path == "-" else path
+                for record in iter_demos(path, format=kind, progress=progress, **options):
+                    current[1] = record
+                    current[2] += 1
+                    yield record.demo
+                    if progress is None:
+                        bar.update(1)
+
+        try:
+            return learn_model(every_demo())
+        except DemoError as err:
+            label, record, index = current
+            if err.demo is None or record is None or err.demo != index:
+                raise
+            local = _with_hint(err, 0, sanitize)
+            raise DemoError(record.source(label).describe(local)) from None
+
+
+def _learn_robust(
+    inputs: Sequence[tuple[str, str]],
+    options: dict[str, Any],
+    robust: dict[str, Any],
+    sanitize: bool,
+) -> Any:
+    """Robust learning looks at the demos more than once: read them all first."""
+    from .learn import learn as learn_model
+    from .readers import read_demos
+
+    sources: list[DemoSource] = []
+    for path, kind in inputs:
+        size = _file_size(path, "text")
+        label = "<stdin>" if path == "-" else path
+        with Progress(f"reading {label}", size, enabled=size is not None) as bar:
+            progress = bar.update if bar.enabled else None
+            sources.append(read_demos(path, format=kind, progress=progress, **options))
+    try:
+        return learn_model([d for source in sources for d in source.demos], **robust)
+    except DemoError as err:
+        raise DemoError(_locate(err, sources, sanitize)) from None
 
 
 def _print_learned(
@@ -1244,7 +1300,9 @@ def explain(model: str, compact: bool, as_json: bool) -> None:
     target = source.domain if source.domain is not None else source.model
     text = explain_model(target).rstrip("\n")
     if as_json:
-        emit_json({"model": source.model.notation(compact=compact), "explanation": text.splitlines()})
+        emit_json(
+            {"model": source.model.notation(compact=compact), "explanation": text.splitlines()}
+        )
     else:
         click.echo(text)
 

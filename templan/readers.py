@@ -20,8 +20,12 @@ XES event log
 
 Every reader returns a :class:`DemoSource`: the demos plus where each one
 (and each event) came from, so that an error found later by
-:func:`templan.learn` can be reported as ``file:line``.  Files ending in
-``.gz`` are decompressed on the fly and ``"-"`` reads standard input.
+:func:`templan.learn` can be reported as ``file:line``.  The streaming
+readers (:func:`iter_demos`, :func:`iter_text`, :func:`iter_csv`,
+:func:`iter_xes`) yield the same demos one :class:`DemoRecord` at a time
+without holding the file in memory; ``templan learn`` uses them.  Files
+ending in ``.gz`` are decompressed on the fly and ``"-"`` reads standard
+input.
 
 Models are read by :func:`read_model` from TEM JSON (``templan learn -o``),
 a notation file, a notation string or a domain YAML file.
@@ -34,10 +38,11 @@ import gzip
 import math
 import re
 import sys
+from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from datetime import datetime, timedelta, timezone
-from typing import IO, TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any, NamedTuple
 
 from .errors import DemoError, ModelFormatError, NotationError
 
@@ -49,11 +54,16 @@ __all__ = [
     "ACTIVITY",
     "TIMESTAMP",
     "DemoSource",
+    "DemoRecord",
     "ModelSource",
     "read_demos",
+    "iter_demos",
     "read_text",
     "read_csv",
     "read_xes",
+    "iter_text",
+    "iter_csv",
+    "iter_xes",
     "read_model",
     "parse_timestamp",
     "guess_format",
@@ -164,6 +174,49 @@ class DemoSource:
         if err.hint:
             what = what[:-1] + f"; {err.hint})" if what.endswith(")") else what + f" ({err.hint})"
         return where + what
+
+
+class DemoRecord(NamedTuple):
+    """One demonstration as a streaming reader yields it.
+
+    Attributes
+    ----------
+    demo : list of str
+        The actions, in order.
+    line : int
+        1-based line where the demo starts (a log: its first event).
+    event_lines : list of int or None
+        For event logs, the line of every action.
+    case : str or None
+        For event logs, the case id (CSV) or trace name (XES).
+    """
+
+    demo: list[str]
+    line: int
+    event_lines: list[int] | None = None
+    case: str | None = None
+
+    def source(self, path: str) -> DemoSource:
+        """A one-demo :class:`DemoSource` of this record (to locate an error in it)."""
+        return DemoSource(
+            path,
+            [self.demo],
+            [self.line],
+            None if self.event_lines is None else [self.event_lines],
+            None if self.case is None else [self.case],
+        )
+
+
+def _collect(label: str, records: Iterable[DemoRecord], log: bool) -> DemoSource:
+    """Every record of `records` in one :class:`DemoSource`."""
+    source = DemoSource(label, [], [], [] if log else None, [] if log else None)
+    for record in records:
+        source.demos.append(record.demo)
+        source.lines.append(record.line)
+        if log:
+            source.event_lines.append(record.event_lines or [])  # type: ignore[union-attr]
+            source.cases.append(record.case or "")  # type: ignore[union-attr]
+    return source
 
 
 # -- opening files ---------------------------------------------------------------
@@ -335,20 +388,43 @@ def read_text(
     >>> source.demos, source.lines
     ([['a', 'b', 'c'], ['b', 'a', 'c']], [2, 4])
     """
+    return _collect(
+        _label(path),
+        iter_text(path, compact=compact, sanitize=sanitize, progress=progress),
+        log=False,
+    )
+
+
+def iter_text(
+    path: str,
+    *,
+    compact: bool = False,
+    sanitize: bool = False,
+    progress: Progress | None = None,
+) -> Iterator[DemoRecord]:
+    """Yield the demos of a text file one at a time (see :func:`read_text`).
+
+    Memory holds one line at a time.
+
+    Raises
+    ------
+    DemoError
+        At the end, if the file held no demo; where a line is not UTF-8.
+    OSError
+        If the file cannot be opened.
+    """
     label = _label(path)
     names = _Names(label, sanitize)
-    demos: list[list[str]] = []
-    lines: list[int] = []
+    empty = True
     for number, demo in read_demo_lines(
         (text for _, text in _text_lines(path, progress)), compact=compact, path=label
     ):
         if sanitize:
             demo = [names(a, number) for a in demo]
-        demos.append(demo)
-        lines.append(number)
-    if not demos:
+        empty = False
+        yield DemoRecord(demo, number)
+    if empty:
         raise DemoError(f"{label}: no demonstrations in the file")
-    return DemoSource(label, demos, lines)
 
 
 def read_demo_file(path: str, *, compact: bool = False) -> list[list[str]]:
@@ -572,9 +648,139 @@ def read_csv(
     ([['pick', 'place'], ['place', 'pick']], ['c1', 'c2'], [[2, 4], [3, 5]])
     """
     label = _label(path)
+    options = (case, activity, timestamp, delimiter, sanitize)
+    return _collect(label, _csv_cases(label, _csv_file(path, *options, progress), None), log=True)
+
+
+def iter_csv(
+    path: str,
+    *,
+    case: str = CASE,
+    activity: str = ACTIVITY,
+    timestamp: str | None = None,
+    delimiter: str | None = None,
+    sanitize: bool = False,
+    progress: Progress | None = None,
+) -> Iterator[DemoRecord]:
+    """Yield the cases of a CSV event log one at a time, as :func:`read_csv` orders them.
+
+    The parameters, the order of the demos and the errors are those of
+    :func:`read_csv`; only memory differs.
+
+    Notes
+    -----
+    A file is read twice: the first pass notes the line of each case's last
+    event, the second yields a case as soon as it is complete and every
+    case that started before it has been yielded.  Memory holds the case
+    ids (O(K) short strings for K cases) and the events of the cases in
+    progress: one case for a log grouped by case, the cases that overlap
+    in time for a log sorted by timestamp.  Standard input cannot be read
+    twice, so for ``"-"`` every event is kept until the end, as
+    :func:`read_csv` does.  `progress` is told about both passes.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> log = "case:concept:name,concept:name\\nc1,pick\\nc2,place\\nc1,place\\nc2,pick\\n"
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = os.path.join(tmp, "log.csv")
+    ...     with open(path, "w") as handle:
+    ...         _ = handle.write(log)
+    ...     for record in iter_csv(path):
+    ...         print(record.case, record.demo, record.event_lines)
+    c1 ['pick', 'place'] [2, 4]
+    c2 ['place', 'pick'] [3, 5]
+    """
+    label = _label(path)
+    last: dict[str, int] | None = None
+    if path != "-":
+        last = {}
+        for line, case_id, _, _ in _csv_file(
+            path, case, activity, timestamp, delimiter, False, progress, timed=False
+        ):
+            last[case_id] = line
+    options = (case, activity, timestamp, delimiter, sanitize)
+    yield from _csv_cases(label, _csv_file(path, *options, progress), last)
+
+
+def _open_text(path: str) -> Any:
+    """A text stream for the csv module: UTF-8 (byte order mark dropped), newlines kept."""
+    if path == "-":
+        import io
+
+        return io.TextIOWrapper(_open_binary("-"), encoding="utf-8-sig", newline="")
+    if str(path).endswith(".gz"):
+        return gzip.open(path, "rt", encoding="utf-8-sig", newline="")
+    return open(path, encoding="utf-8-sig", newline="")
+
+
+#: One CSV event: line, case id, action, timestamp (or None).
+_Event = tuple[int, str, str, Any]
+
+
+def _csv_cases(
+    label: str, events: Iterable[_Event], last: dict[str, int] | None
+) -> Iterator[DemoRecord]:
+    """Group `events` into cases, yielded in the order of their first event.
+
+    With `last` (case id -> line of its last event), a case is yielded as
+    soon as it and every case that started before it are complete;
+    without, after the last event.
+    """
+    cases: dict[str, list[tuple[Any, int, str]]] = {}
+    get = cases.get
+
+    def record(case_id: str) -> DemoRecord:
+        case_events = cases.pop(case_id)
+        actions, where = _order_case(label, case_events, case_id)
+        return DemoRecord(actions, case_events[0][1], where, case_id)
+
+    if last is None:
+        for line, case_id, action, when in events:
+            case_events = get(case_id)
+            if case_events is None:
+                cases[case_id] = case_events = []
+            case_events.append((when, line, action))
+        for case_id in list(cases):
+            yield record(case_id)
+        return
+    order: deque[str] = deque()
+    complete: set[str] = set()
+    for line, case_id, action, when in events:
+        case_events = get(case_id)
+        if case_events is None:
+            cases[case_id] = case_events = []
+            order.append(case_id)
+        case_events.append((when, line, action))
+        if last.get(case_id) == line:
+            del last[case_id]
+            complete.add(case_id)
+            while order and order[0] in complete:
+                head = order.popleft()
+                complete.discard(head)
+                yield record(head)
+    while order:  # (only if the file changed between the two passes)
+        yield record(order.popleft())
+
+
+def _csv_file(
+    path: str,
+    case: str,
+    activity: str,
+    timestamp: str | None,
+    delimiter: str | None,
+    sanitize: bool,
+    progress: Progress | None,
+    *,
+    timed: bool = True,
+) -> Iterator[_Event]:
+    """The events of the CSV file `path`, with read errors as :class:`DemoError`."""
+    label = _label(path)
     handle = _open_text(path)
     try:
-        return _read_csv(handle, label, case, activity, timestamp, delimiter, sanitize, progress)
+        yield from _csv_events(
+            handle, label, case, activity, timestamp, delimiter, sanitize, progress, timed
+        )
     except UnicodeDecodeError as err:
         if path != "-":  # find the line, reading again byte by byte
             for _ in _text_lines(path, None):
@@ -589,18 +795,7 @@ def read_csv(
             handle.close()
 
 
-def _open_text(path: str) -> Any:
-    """A text stream for the csv module: UTF-8 (byte order mark dropped), newlines kept."""
-    if path == "-":
-        import io
-
-        return io.TextIOWrapper(_open_binary("-"), encoding="utf-8-sig", newline="")
-    if str(path).endswith(".gz"):
-        return gzip.open(path, "rt", encoding="utf-8-sig", newline="")
-    return open(path, encoding="utf-8-sig", newline="")
-
-
-def _read_csv(
+def _csv_events(
     handle: Any,
     label: str,
     case: str,
@@ -609,8 +804,9 @@ def _read_csv(
     delimiter: str | None,
     sanitize: bool,
     progress: Progress | None,
-) -> DemoSource:
-    """The body of :func:`read_csv` on an open text stream."""
+    timed: bool,
+) -> Iterator[_Event]:
+    """The events of an open CSV text stream, in file order."""
     import itertools
 
     names = _Names(label, sanitize) if sanitize else None
@@ -651,8 +847,8 @@ def _read_csv(
     else:
         time_col = column(timestamp, "timestamp")
     width = max(case_col, act_col, time_col) + 1
-    cases: dict[str, list[tuple[Any, int, str]]] = {}
-    get = cases.get
+    if not timed:
+        time_col = -1
     raw = getattr(handle, "buffer", None) if progress is not None else None
     done = 0  # bytes reported so far
     if raw is not None:
@@ -688,31 +884,19 @@ def _read_csv(
                 cell = row[time_col]
                 if cell and not cell.isspace():
                     when = clock(cell, line)
-            events = get(case_id)
-            if events is None:
-                cases[case_id] = events = []
-            events.append((when, line, action))
-            if raw is not None:
-                rows += 1
-                if not rows & 4095:
-                    position = raw.tell()
-                    progress(position - done)  # type: ignore[misc]
-                    done = position
+            rows += 1
+            if raw is not None and not rows & 4095:
+                position = raw.tell()
+                progress(position - done)  # type: ignore[misc]
+                done = position
+            yield line, case_id, action, when
     except csv.Error as err:
         line = reader.line_num + skipped
         raise DemoError(f"{label}:{line}: malformed CSV: {err}") from None
     if raw is not None:
         progress(raw.tell() - done)  # type: ignore[misc]
-    if not cases:
+    if not rows:
         raise DemoError(f"{label}: no events in the file (only a header)")
-    demos: list[list[str]] = []
-    event_lines: list[list[int]] = []
-    for case_id, events in cases.items():
-        actions, where = _order_case(label, events, case_id)
-        demos.append(actions)
-        event_lines.append(where)
-    firsts = [events[0][1] for events in cases.values()]
-    return DemoSource(label, demos, firsts, event_lines, list(cases))
 
 
 # -- XES ------------------------------------------------------------------------------------
@@ -791,6 +975,35 @@ def read_xes(
     >>> source.demos, source.cases, source.event_lines
     ([['pick', 'place']], ['t1'], [[3, 4]])
     """
+    return _collect(
+        _label(path),
+        iter_xes(
+            path,
+            case=case,
+            activity=activity,
+            timestamp=timestamp,
+            sanitize=sanitize,
+            progress=progress,
+        ),
+        log=True,
+    )
+
+
+def iter_xes(
+    path: str,
+    *,
+    case: str = ACTIVITY,
+    activity: str = ACTIVITY,
+    timestamp: str | None = None,
+    sanitize: bool = False,
+    progress: Progress | None = None,
+) -> Iterator[DemoRecord]:
+    """Yield the traces of an XES event log one at a time (see :func:`read_xes`).
+
+    Memory holds one trace at a time.  The errors are those of
+    :func:`read_xes`, raised when the reader reaches them (a log without
+    traces, or `timestamp` never seen: at the end).
+    """
     from xml.etree.ElementTree import ParseError, XMLPullParser
 
     label = _label(path)
@@ -804,10 +1017,7 @@ def read_xes(
     read_events: Callable[[], Iterator[tuple[str, Any]]] = parser.read_events  # type: ignore[assignment]
     local_names: dict[str, str] = {}
     root: Any = None
-    demos: list[list[str]] = []
-    event_lines: list[list[int]] = []
-    starts: list[int] = []
-    cases: list[str] = []
+    traces = 0
     trace_name: str | None = None
     trace_line = 0
     trace_events: list[tuple[Any, int, str]] = []
@@ -872,16 +1082,16 @@ def read_xes(
                         trace_name = elem.get("value")
                 elif depth == 2 and in_trace:
                     in_trace = False
-                    name = trace_name if trace_name is not None else f"trace {len(demos) + 1}"
+                    name = trace_name if trace_name is not None else f"trace {traces + 1}"
                     if not trace_events:
                         raise DemoError(f"{label}:{trace_line}: trace {name!r} has no events")
                     actions, where = _order_case(label, trace_events, name)
-                    demos.append(actions)
-                    event_lines.append(where)
-                    starts.append(trace_line)
-                    cases.append(name)
+                    traces += 1
                     trace_events = []
                     root.remove(elem)
+                    depth -= 1
+                    yield DemoRecord(actions, trace_line, where, name)
+                    continue
                 depth -= 1
         parser.close()
     except ParseError as err:
@@ -890,11 +1100,10 @@ def read_xes(
         raise DemoError(
             f"{label}:{line}: not well-formed XML ({message}, column {column + 1})"
         ) from None
-    if not demos:
+    if not traces:
         raise DemoError(f"{label}: no traces in the log")
     if timestamp and not time_seen:
         raise DemoError(f"{label}: no event has a {timestamp!r} attribute")
-    return DemoSource(label, demos, starts, event_lines, cases)
 
 
 # -- dispatch -----------------------------------------------------------------------------------
@@ -936,27 +1145,71 @@ def read_demos(path: str, *, format: str | None = None, **options: Any) -> DemoS
     DemoError, OSError
         As the reader does; a ``ValueError`` for an unknown `format` or an
         option the format does not take.
+
+    See Also
+    --------
+    iter_demos : the same demos one at a time, without holding the file in memory.
     """
+    readers: dict[str, Callable[..., Any]] = {"text": read_text, "csv": read_csv, "xes": read_xes}
+    reader, given = _dispatch(path, format, options, readers)
+    return reader(path, **given)  # type: ignore[no-any-return]
+
+
+def iter_demos(path: str, *, format: str | None = None, **options: Any) -> Iterator[DemoRecord]:
+    """Yield the demos of a file one at a time, as :func:`read_demos` reads them.
+
+    Takes the arguments of :func:`read_demos` and yields the same demos in
+    the same order, as :class:`DemoRecord` (the demo and where it came
+    from), reading the file as it goes: give it to :func:`templan.learn`
+    to learn from a log larger than memory.  See :func:`iter_text`,
+    :func:`iter_csv` and :func:`iter_xes` for what each keeps in memory.
+
+    Raises
+    ------
+    DemoError, OSError, ValueError
+        As :func:`read_demos` (a bad `format` or option at once, problems in
+        the file when the reader reaches them).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from templan import learn
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = os.path.join(tmp, "demos.txt")
+    ...     with open(path, "w") as handle:
+    ...         _ = handle.write("a b c\\nb a c\\n")
+    ...     model = learn(record.demo for record in iter_demos(path))
+    >>> print(model)
+    <{a b} c>
+    """
+    readers: dict[str, Callable[..., Any]] = {"text": iter_text, "csv": iter_csv, "xes": iter_xes}
+    reader, given = _dispatch(path, format, options, readers)
+    return reader(path, **given)  # type: ignore[no-any-return]
+
+
+_OPTIONS = {
+    "text": {"compact", "sanitize", "progress"},
+    "csv": {"case", "activity", "timestamp", "delimiter", "sanitize", "progress"},
+    "xes": {"case", "activity", "timestamp", "sanitize", "progress"},
+}
+
+
+def _dispatch(
+    path: str, format: str | None, options: dict[str, Any], readers: dict[str, Callable[..., Any]]
+) -> tuple[Callable[..., Any], dict[str, Any]]:
+    """The reader for `format` (or `path`) and the options it takes."""
     fmt = format or guess_format(path)
     given = {k: v for k, v in options.items() if v is not None}
     if fmt == "csv" and str(path).lower().removesuffix(".gz").endswith(".tsv"):
         given.setdefault("delimiter", "\t")
-    readers: dict[str, tuple[Callable[..., DemoSource], set[str]]] = {
-        "text": (read_text, {"compact", "sanitize", "progress"}),
-        "csv": (
-            read_csv,
-            {"case", "activity", "timestamp", "delimiter", "sanitize", "progress"},
-        ),
-        "xes": (read_xes, {"case", "activity", "timestamp", "sanitize", "progress"}),
-    }
     if fmt not in readers:
         raise ValueError(f"unknown demo format {fmt!r} (expected text, csv or xes)")
-    reader, allowed = readers[fmt]
+    allowed = _OPTIONS[fmt]
     extra = sorted(k for k, v in given.items() if k not in allowed and v is not False)
     if extra:
         verb = "does" if len(extra) == 1 else "do"
         raise ValueError(f"{', '.join(extra)} {verb} not apply to {fmt} files")
-    return reader(path, **{k: v for k, v in given.items() if k in allowed})
+    return readers[fmt], {k: v for k, v in given.items() if k in allowed}
 
 
 # -- models -------------------------------------------------------------------------------------

@@ -173,6 +173,17 @@ def test_learn_compact_stdin_and_several_files(tmp_path: Path) -> None:
     assert run("learn", "-", "-", input="a\n").exit_code == 2
 
 
+def test_learn_locates_an_error_in_a_later_file(tmp_path: Path) -> None:
+    first = tmp_path / "one.txt"
+    first.write_text("a b c\nb a c\n")
+    second = tmp_path / "two.csv"
+    second.write_text("case:concept:name,concept:name\nk1,c\nk2,a\nk1,b\nk2,b\nk1,a\nk2,b\n")
+    for extra in ([], ["--outliers", "1"]):
+        result = run("learn", str(first), str(second), *extra)
+        assert result.exit_code == 2 and result.stdout == ""
+        assert f"{second}:7: case 'k2': repeated action 'b' (first at line 5)" in result.stderr
+
+
 def test_learn_custom_columns_and_format_override(tmp_path: Path) -> None:
     args = ["--case", "Order", "--activity", "Step", "--timestamp", "Seq", "--sanitize"]
     result = run("learn", d("orders.csv"), *args)
@@ -806,7 +817,7 @@ def test_learn_shows_a_progress_bar_on_a_terminal_and_nothing_when_piped(tmp_pat
     assert process.returncode == 0
     model = out.decode().strip()
     terminal = b"".join(chunks).decode()
-    assert f"reading {log}" in terminal and "learning" in terminal and "100%" in terminal
+    assert "learning" in terminal and "100%" in terminal  # one bar: bytes of both CSV passes
     piped = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120
     )

@@ -18,8 +18,13 @@ from hypothesis import strategies as st
 import templan
 from templan.errors import DemoError, ModelFormatError, NotationError
 from templan.readers import (
+    DemoRecord,
     DemoSource,
     guess_format,
+    iter_csv,
+    iter_demos,
+    iter_text,
+    iter_xes,
     parse_timestamp,
     read_csv,
     read_demo_file,
@@ -288,6 +293,8 @@ def test_csv_errors(tmp_path: Path, text: str, options: dict[str, str], message:
     path = write(tmp_path, "e.csv", text)
     with pytest.raises(DemoError, match=message):
         read_csv(path, **options)
+    with pytest.raises(DemoError, match=message):
+        list(iter_csv(path, **options))
 
 
 def _log_rows(demos: list[tuple[str, ...]], rng: random.Random) -> list[tuple[str, str, int]]:
@@ -337,6 +344,14 @@ def test_csv_and_xes_read_back_any_shuffled_log(data: tuple[object, list], seed:
         xes = Path(tmp) / "log.xes"
         xes.write_text("\n".join(parts))
         assert read_xes(str(xes)).demos == expected
+        # Streaming readers: the same demos, lines and cases, in the same order.
+        for reader, streamer, name in ((read_csv, iter_csv, path), (read_xes, iter_xes, xes)):
+            whole = reader(str(name))
+            records = list(streamer(str(name)))
+            assert [r.demo for r in records] == whole.demos
+            assert [r.line for r in records] == whole.lines
+            assert [r.event_lines for r in records] == whole.event_lines
+            assert [r.case for r in records] == whole.cases
     assert templan.learn(source) == templan.learn(demos)
 
 
@@ -409,6 +424,8 @@ def test_xes_without_namespace_gzip_and_custom_keys(tmp_path: Path) -> None:
 def test_xes_errors(tmp_path: Path, text: str, options: dict[str, str], message: str) -> None:
     with pytest.raises(DemoError, match=message):
         read_xes(write(tmp_path, "e.xes", text), **options)
+    with pytest.raises(DemoError, match=message):
+        list(iter_xes(write(tmp_path, "e.xes", text), **options))
 
 
 def test_xes_ignores_nested_and_log_level_attributes(tmp_path: Path) -> None:
@@ -510,3 +527,84 @@ def test_csv_bad_bytes_truncated_gzip_stdin_and_progress(
     seen.clear()
     assert len(read_xes(xes, progress=seen.append)) == 20000
     assert sum(seen) == Path(xes).stat().st_size
+
+
+# -- streaming ----------------------------------------------------------------------------------
+def _records_of(source: DemoSource) -> list[DemoRecord]:
+    logs = source.event_lines is not None
+    return [
+        DemoRecord(
+            demo,
+            line,
+            source.event_lines[k] if logs else None,  # type: ignore[index]
+            source.cases[k] if logs else None,  # type: ignore[index]
+        )
+        for k, (demo, line) in enumerate(zip(source.demos, source.lines))
+    ]
+
+
+@pytest.mark.parametrize("name", ["kitting.txt", "kitting.csv", "kitting.xes"])
+def test_iter_demos_yields_what_read_demos_reads(name: str) -> None:
+    path = str(DATA / name)
+    records = list(iter_demos(path))
+    assert records == _records_of(read_demos(path))
+    assert records[0].source(path).describe(DemoError("x", demo=0)).startswith(path)
+
+
+def test_iter_text_and_dispatch_errors(tmp_path: Path) -> None:
+    assert list(iter_text(write(tmp_path, "c.txt", "ab\n"), compact=True)) == [
+        DemoRecord(["a", "b"], 1)
+    ]
+    with pytest.raises(DemoError, match=r"e\.txt: no demonstrations"):
+        list(iter_text(write(tmp_path, "e.txt", "# nothing\n")))
+    with pytest.raises(ValueError, match="compact does not apply to csv files"):
+        iter_demos("log.csv", compact=True)
+    with pytest.raises(ValueError, match="unknown demo format"):
+        iter_demos("log.csv", format="json")
+
+
+def test_iter_csv_interleaved_cases_come_in_first_event_order(tmp_path: Path) -> None:
+    # c1 is open from line 2 to 7, c2 (lines 3-4) completes first but waits for c1.
+    rows = ["case:concept:name,concept:name", "c1,a", "c2,x", "c2,y", "c3,p", "c3,q", "c1,b"]
+    path = write(tmp_path, "log.csv", "\n".join(rows) + "\n")
+    records = list(iter_csv(path))
+    assert [(r.case, r.demo, r.event_lines) for r in records] == [
+        ("c1", ["a", "b"], [2, 7]),
+        ("c2", ["x", "y"], [3, 4]),
+        ("c3", ["p", "q"], [5, 6]),
+    ]
+    gz = tmp_path / "log.csv.gz"
+    gz.write_bytes(gzip.compress(Path(path).read_bytes()))
+    assert list(iter_csv(str(gz))) == records
+
+
+def test_iter_csv_from_stdin_reads_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    text = b"case:concept:name,concept:name\nc1,a\nc2,b\nc1,b\nc2,a\n"
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(text)))
+    assert [r.demo for r in iter_csv("-")] == [["a", "b"], ["b", "a"]]
+
+
+def test_iter_csv_keeps_only_open_cases_in_memory(tmp_path: Path) -> None:
+    """A log grouped by case streams: peak memory far below reading it whole."""
+    import tracemalloc
+
+    rng = random.Random(7)
+    actions = [f"step{i}" for i in range(30)]
+    lines = ["case:concept:name,concept:name"]
+    for case in range(3000):
+        order = actions[:]
+        rng.shuffle(order)
+        lines.extend(f"c{case},{a}" for a in order)
+    path = write(tmp_path, "big.csv", "\n".join(lines) + "\n")
+
+    def peak(run: object) -> int:
+        tracemalloc.start()
+        try:
+            run()  # type: ignore[operator]
+            return tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+
+    streamed = peak(lambda: templan.learn(r.demo for r in iter_csv(path)))
+    whole = peak(lambda: templan.learn(read_csv(path)))
+    assert streamed * 4 < whole, (streamed, whole)
