@@ -434,6 +434,7 @@ _OPTION_FORMATS = {
     "activity": ("csv", "xes"),
     "timestamp": ("csv", "xes"),
     "delimiter": ("csv",),
+    "lifecycle": ("csv", "xes"),
 }
 
 
@@ -475,6 +476,12 @@ def _check_options(label: str, kind: str, **given: Any) -> None:
     "Default: time:timestamp when present.",
 )
 @click.option("--delimiter", metavar="CHAR", help="CSV field separator (default: sniffed).")
+@click.option(
+    "--lifecycle",
+    metavar="TRANSITION",
+    help="Keep only events whose lifecycle:transition is TRANSITION (e.g. complete); "
+    "events without one are kept.",
+)
 @click.option(
     "--sanitize",
     is_flag=True,
@@ -522,6 +529,7 @@ def learn(
     activity: str | None,
     timestamp: str | None,
     delimiter: str | None,
+    lifecycle: str | None,
     sanitize: bool,
     output: str | None,
     floating: str | None,
@@ -547,7 +555,7 @@ def learn(
       templan learn templan/data/series1_demos.txt
       templan learn --compact thesis.txt
       templan learn log.csv --case case_id --activity activity -o model.json
-      templan learn log.xes.gz --sanitize
+      templan learn log.xes.gz --sanitize --lifecycle complete
       templan learn --engine dask --scheduler tcp://10.0.0.5:8786 logs/*.csv
       templan learn demos.txt --floating auto --outliers 1
     """
@@ -567,6 +575,8 @@ def learn(
         robust = {"floating": "auto" if floating == "auto" else (names or None)}
         robust["outliers"] = outliers
     if engine == "dask":
+        if lifecycle is not None:
+            raise click.UsageError("--lifecycle goes with --engine local")
         model = _learn_on_dask(
             demos,
             fmt,
@@ -596,6 +606,7 @@ def learn(
             activity=activity,
             timestamp=timestamp,
             delimiter=delimiter,
+            lifecycle=lifecycle,
         )
         inputs.append((path, kind))
     options: dict[str, Any] = {
@@ -605,6 +616,7 @@ def learn(
         "timestamp": timestamp,
         "delimiter": delimiter,
         "sanitize": sanitize,
+        "lifecycle": lifecycle,
     }
     if robust:
         model = _learn_robust(inputs, options, robust, sanitize)

@@ -53,6 +53,7 @@ __all__ = [
     "CASE",
     "ACTIVITY",
     "TIMESTAMP",
+    "LIFECYCLE",
     "DemoSource",
     "DemoRecord",
     "ModelSource",
@@ -77,6 +78,8 @@ CASE = "case:concept:name"
 ACTIVITY = "concept:name"
 #: pm4py's default column (CSV) or event attribute (XES) for the timestamp.
 TIMESTAMP = "time:timestamp"
+#: Column (CSV) or event attribute (XES) of the XES lifecycle extension.
+LIFECYCLE = "lifecycle:transition"
 
 _SPLIT = re.compile(r"[\s,]+")
 _UNSAFE = re.compile(r"[\s<>{}\[\],]+")
@@ -585,6 +588,7 @@ def read_csv(
     timestamp: str | None = None,
     delimiter: str | None = None,
     sanitize: bool = False,
+    lifecycle: str | None = None,
     progress: Progress | None = None,
 ) -> DemoSource:
     """Read a CSV event log: one demo per case.
@@ -606,6 +610,11 @@ def read_csv(
         Replace whitespace, commas and brackets in activity names by ``_``
         (``register request`` becomes ``register_request``); action names
         cannot hold them.
+    lifecycle : str, optional
+        Keep only the events whose ``lifecycle:transition`` column is this
+        transition (``complete``, say, for a log that records both the
+        start and the end of every activity), compared without case;
+        events with an empty cell are kept.  ``None``: keep every event.
     progress : callable, optional
         Called now and then with the number of bytes read since the last call.
 
@@ -648,8 +657,8 @@ def read_csv(
     ([['pick', 'place'], ['place', 'pick']], ['c1', 'c2'], [[2, 4], [3, 5]])
     """
     label = _label(path)
-    options = (case, activity, timestamp, delimiter, sanitize)
-    return _collect(label, _csv_cases(label, _csv_file(path, *options, progress), None), log=True)
+    options = _CsvOptions(case, activity, timestamp, delimiter, sanitize, lifecycle)
+    return _collect(label, _csv_cases(label, _csv_file(path, options, progress), None), log=True)
 
 
 def iter_csv(
@@ -660,6 +669,7 @@ def iter_csv(
     timestamp: str | None = None,
     delimiter: str | None = None,
     sanitize: bool = False,
+    lifecycle: str | None = None,
     progress: Progress | None = None,
 ) -> Iterator[DemoRecord]:
     """Yield the cases of a CSV event log one at a time, as :func:`read_csv` orders them.
@@ -692,15 +702,13 @@ def iter_csv(
     c2 ['place', 'pick'] [3, 5]
     """
     label = _label(path)
+    options = _CsvOptions(case, activity, timestamp, delimiter, sanitize, lifecycle)
     last: dict[str, int] | None = None
     if path != "-":
         last = {}
-        for line, case_id, _, _ in _csv_file(
-            path, case, activity, timestamp, delimiter, False, progress, timed=False
-        ):
+        for line, case_id, _, _ in _csv_file(path, options, progress, timed=False):
             last[case_id] = line
-    options = (case, activity, timestamp, delimiter, sanitize)
-    yield from _csv_cases(label, _csv_file(path, *options, progress), last)
+    yield from _csv_cases(label, _csv_file(path, options, progress), last)
 
 
 def _open_text(path: str) -> Any:
@@ -716,6 +724,18 @@ def _open_text(path: str) -> Any:
 
 #: One CSV event: line, case id, action, timestamp (or None).
 _Event = tuple[int, str, str, Any]
+
+
+@dataclass(frozen=True)
+class _CsvOptions:
+    """How to read the columns of a CSV event log (see :func:`read_csv`)."""
+
+    case: str
+    activity: str
+    timestamp: str | None
+    delimiter: str | None
+    sanitize: bool
+    lifecycle: str | None
 
 
 def _csv_cases(
@@ -764,23 +784,13 @@ def _csv_cases(
 
 
 def _csv_file(
-    path: str,
-    case: str,
-    activity: str,
-    timestamp: str | None,
-    delimiter: str | None,
-    sanitize: bool,
-    progress: Progress | None,
-    *,
-    timed: bool = True,
+    path: str, options: _CsvOptions, progress: Progress | None, *, timed: bool = True
 ) -> Iterator[_Event]:
     """The events of the CSV file `path`, with read errors as :class:`DemoError`."""
     label = _label(path)
     handle = _open_text(path)
     try:
-        yield from _csv_events(
-            handle, label, case, activity, timestamp, delimiter, sanitize, progress, timed
-        )
+        yield from _csv_events(handle, label, options, progress, timed)
     except UnicodeDecodeError as err:
         if path != "-":  # find the line, reading again byte by byte
             for _ in _text_lines(path, None):
@@ -796,20 +806,18 @@ def _csv_file(
 
 
 def _csv_events(
-    handle: Any,
-    label: str,
-    case: str,
-    activity: str,
-    timestamp: str | None,
-    delimiter: str | None,
-    sanitize: bool,
-    progress: Progress | None,
-    timed: bool,
+    handle: Any, label: str, options: _CsvOptions, progress: Progress | None, timed: bool
 ) -> Iterator[_Event]:
-    """The events of an open CSV text stream, in file order."""
+    """The events of an open CSV text stream, in file order.
+
+    With ``timed=False`` timestamps are not read (the first pass of
+    :func:`iter_csv`) and action names are not sanitised.
+    """
     import itertools
 
-    names = _Names(label, sanitize) if sanitize else None
+    case, activity, timestamp = options.case, options.activity, options.timestamp
+    delimiter = options.delimiter
+    names = _Names(label, options.sanitize) if options.sanitize and timed else None
     clock = _Clock(label)
     skipped = 0  # blank lines before the header
     first = handle.readline()
@@ -846,9 +854,15 @@ def _csv_events(
         time_col = -1
     else:
         time_col = column(timestamp, "timestamp")
-    width = max(case_col, act_col, time_col) + 1
+    life_col = -1
+    keep = ""
+    if options.lifecycle is not None:
+        life_col = column(LIFECYCLE, "lifecycle")
+        keep = options.lifecycle.strip().lower()
+    width = max(case_col, act_col, time_col, life_col) + 1
     if not timed:
         time_col = -1
+    dropped = 0
     raw = getattr(handle, "buffer", None) if progress is not None else None
     done = 0  # bytes reported so far
     if raw is not None:
@@ -877,6 +891,11 @@ def _csv_events(
                 if not case_id:
                     raise DemoError(f"{label}:{line}: empty case id (column {case!r})")
                 raise DemoError(f"{label}:{line}: empty activity (column {activity!r})")
+            if life_col >= 0:
+                transition = row[life_col].strip()
+                if transition and transition.lower() != keep:
+                    dropped += 1
+                    continue
             if names is not None:
                 action = names(action, line)
             when = None
@@ -896,6 +915,11 @@ def _csv_events(
     if raw is not None:
         progress(raw.tell() - done)  # type: ignore[misc]
     if not rows:
+        if dropped:
+            raise DemoError(
+                f"{label}: no event has the lifecycle transition {options.lifecycle!r} "
+                f"({dropped} events have another one)"
+            )
         raise DemoError(f"{label}: no events in the file (only a header)")
 
 
@@ -914,6 +938,7 @@ def read_xes(
     activity: str = ACTIVITY,
     timestamp: str | None = None,
     sanitize: bool = False,
+    lifecycle: str | None = None,
     progress: Progress | None = None,
 ) -> DemoSource:
     """Read an XES event log (IEEE 1849): one demo per trace.
@@ -931,6 +956,10 @@ def read_xes(
         when the events have it; ``""``: file order.
     sanitize : bool
         Replace whitespace, commas and brackets in activity names by ``_``.
+    lifecycle : str, optional
+        Keep only the events whose ``lifecycle:transition`` attribute is
+        this transition (``complete``, say), compared without case; events
+        without the attribute are kept.  ``None``: keep every event.
     progress : callable, optional
         Called now and then with the number of bytes read since the last call.
 
@@ -983,6 +1012,7 @@ def read_xes(
             activity=activity,
             timestamp=timestamp,
             sanitize=sanitize,
+            lifecycle=lifecycle,
             progress=progress,
         ),
         log=True,
@@ -996,6 +1026,7 @@ def iter_xes(
     activity: str = ACTIVITY,
     timestamp: str | None = None,
     sanitize: bool = False,
+    lifecycle: str | None = None,
     progress: Progress | None = None,
 ) -> Iterator[DemoRecord]:
     """Yield the traces of an XES event log one at a time (see :func:`read_xes`).
@@ -1011,6 +1042,9 @@ def iter_xes(
     clock = _Clock(label)
     time_key = timestamp or TIMESTAMP
     use_time = timestamp != ""
+    keep = None if lifecycle is None else lifecycle.strip().lower()
+    event_life: str | None = None
+    dropped = 0
     attribute_tags = _ATTRIBUTE_TAGS
     parser: XMLPullParser[Any] = XMLPullParser(events=("start", "end"))
     feed = parser.feed
@@ -1043,10 +1077,12 @@ def iter_xes(
                         if in_trace and tag == "event":
                             in_event = True
                             event_line, event_action, event_time = number, None, None
+                            event_life = None
                     elif depth == 2:
                         if tag == "trace":
                             in_trace = True
                             trace_name, trace_line, trace_events = None, number, []
+                            dropped = 0
                     elif depth == 1:
                         root = elem
                         if tag != "log":
@@ -1062,6 +1098,8 @@ def iter_xes(
                             event_action = elem.get("value")
                         if use_time and key == time_key:
                             event_time = elem.get("value")
+                        if key == LIFECYCLE:
+                            event_life = elem.get("value")
                 elif depth == 3:
                     if in_event:
                         in_event = False
@@ -1069,6 +1107,12 @@ def iter_xes(
                             raise DemoError(
                                 f"{label}:{event_line}: event without a {activity!r} attribute"
                             )
+                        elem.clear()
+                        if keep is not None and event_life and event_life.strip():
+                            if event_life.strip().lower() != keep:
+                                dropped += 1
+                                depth -= 1
+                                continue
                         action = event_action.strip()
                         if names is not None:
                             action = names(action, event_line)
@@ -1077,14 +1121,16 @@ def iter_xes(
                             time_seen = True
                             when = clock(event_time, event_line)
                         trace_events.append((when, event_line, action))
-                        elem.clear()
                     elif in_trace and tag in attribute_tags and elem.get("key") == case:
                         trace_name = elem.get("value")
                 elif depth == 2 and in_trace:
                     in_trace = False
                     name = trace_name if trace_name is not None else f"trace {traces + 1}"
                     if not trace_events:
-                        raise DemoError(f"{label}:{trace_line}: trace {name!r} has no events")
+                        also = (
+                            "" if not dropped else f" with the lifecycle transition {lifecycle!r}"
+                        )
+                        raise DemoError(f"{label}:{trace_line}: trace {name!r} has no events{also}")
                     actions, where = _order_case(label, trace_events, name)
                     traces += 1
                     trace_events = []
@@ -1136,8 +1182,9 @@ def read_demos(path: str, *, format: str | None = None, **options: Any) -> DemoS
         Defaults to :func:`guess_format` of `path`.
     **options
         Passed to :func:`read_text`, :func:`read_csv` or :func:`read_xes`
-        (``compact`` only to text; ``case``, ``activity`` and
-        ``timestamp`` only to logs; ``delimiter`` only to CSV).  An option
+        (``compact`` only to text; ``case``, ``activity``,
+        ``timestamp`` and ``lifecycle`` only to logs; ``delimiter`` only
+        to CSV).  An option
         that is ``None`` is left at its default.
 
     Raises
@@ -1189,8 +1236,8 @@ def iter_demos(path: str, *, format: str | None = None, **options: Any) -> Itera
 
 _OPTIONS = {
     "text": {"compact", "sanitize", "progress"},
-    "csv": {"case", "activity", "timestamp", "delimiter", "sanitize", "progress"},
-    "xes": {"case", "activity", "timestamp", "sanitize", "progress"},
+    "csv": {"case", "activity", "timestamp", "delimiter", "sanitize", "lifecycle", "progress"},
+    "xes": {"case", "activity", "timestamp", "sanitize", "lifecycle", "progress"},
 }
 
 

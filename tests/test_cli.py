@@ -184,6 +184,22 @@ def test_learn_locates_an_error_in_a_later_file(tmp_path: Path) -> None:
         assert f"{second}:7: case 'k2': repeated action 'b' (first at line 5)" in result.stderr
 
 
+def test_learn_lifecycle_filter(tmp_path: Path) -> None:
+    log = tmp_path / "life.csv"
+    rows = ["case:concept:name,concept:name,lifecycle:transition"]
+    for case, order in (("c1", "abc"), ("c2", "bac")):
+        for a in order:
+            rows += [f"{case},{a},start", f"{case},{a},complete"]
+    log.write_text("\n".join(rows) + "\n")
+    failed = run("learn", str(log))
+    assert failed.exit_code == 2 and "repeated action 'a'" in failed.stderr
+    assert run("learn", str(log), "--lifecycle", "complete").stdout == "<{a b} c>\n"
+    text = run("learn", d("kitting.txt"), "--lifecycle", "complete")
+    assert text.exit_code == 2 and "--lifecycle applies to CSV and XES files only" in text.stderr
+    dask = run("learn", str(log), "--lifecycle", "complete", "--engine", "dask")
+    assert dask.exit_code == 2 and "--lifecycle goes with --engine local" in dask.stderr
+
+
 def test_learn_custom_columns_and_format_override(tmp_path: Path) -> None:
     args = ["--case", "Order", "--activity", "Step", "--timestamp", "Seq", "--sanitize"]
     result = run("learn", d("orders.csv"), *args)

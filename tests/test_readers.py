@@ -608,3 +608,75 @@ def test_iter_csv_keeps_only_open_cases_in_memory(tmp_path: Path) -> None:
     streamed = peak(lambda: templan.learn(r.demo for r in iter_csv(path)))
     whole = peak(lambda: templan.learn(read_csv(path)))
     assert streamed * 4 < whole, (streamed, whole)
+
+
+# -- lifecycle ------------------------------------------------------------------------------------
+LIFECYCLE_CSV = """case:concept:name,concept:name,lifecycle:transition
+c1,pick,start
+c1,pick,complete
+c1,place,START
+c1,place,Complete
+c2,place,start
+c2,pick,
+c2,place,complete
+"""
+
+
+@pytest.mark.parametrize("reader", [read_csv, lambda p, **o: _collect_records(iter_csv(p, **o))])
+def test_csv_lifecycle_keeps_one_transition(tmp_path: Path, reader: object) -> None:
+    path = write(tmp_path, "life.csv", LIFECYCLE_CSV)
+    with pytest.raises(DemoError, match=r"repeated action .*'pick'"):
+        templan.learn(reader(path))  # type: ignore[operator]
+    source = reader(path, lifecycle="complete")  # type: ignore[operator]
+    assert source.demos == [["pick", "place"], ["pick", "place"]]  # c2's 'pick' has no transition
+    assert source.event_lines == [[3, 5], [7, 8]]
+    assert reader(path, lifecycle="resume").demos == [["pick"]]  # type: ignore[operator]
+    started = write(tmp_path, "s.csv", LIFECYCLE_CSV.replace("c2,pick,\n", ""))
+    with pytest.raises(DemoError, match=r"no event has the lifecycle transition 'resume' \(6 "):
+        reader(started, lifecycle="resume")  # type: ignore[operator]
+    with pytest.raises(DemoError, match=r"x\.csv:1: no lifecycle column 'lifecycle:transition'"):
+        reader(
+            write(tmp_path, "x.csv", "case:concept:name,concept:name\n1,a\n"), lifecycle="complete"
+        )  # type: ignore[operator]
+
+
+def _collect_records(records: object) -> DemoSource:
+    records = list(records)  # type: ignore[call-overload]
+    return DemoSource(
+        "x",
+        [r.demo for r in records],
+        [r.line for r in records],
+        [r.event_lines for r in records],
+        [r.case for r in records],
+    )
+
+
+def test_xes_lifecycle_keeps_one_transition(tmp_path: Path) -> None:
+    def event(name: str, life: str | None) -> str:
+        attr = "" if life is None else f'<string key="lifecycle:transition" value="{life}"/>'
+        return f'<event><string key="concept:name" value="{name}"/>{attr}</event>\n'
+
+    text = (
+        '<log xmlns="http://www.xes-standard.org/">\n<trace>\n'
+        + event("a", "start")
+        + event("a", "complete")
+        + event("b", "start")
+        + event("b", "COMPLETE")
+        + event("c", None)
+        + "</trace>\n<trace>\n"
+        + event("a", "start")
+        + "</trace>\n</log>\n"
+    )
+    path = write(tmp_path, "life.xes", text)
+    with pytest.raises(
+        DemoError,
+        match=r"life\.xes:9: trace 'trace 2' has no events with the "
+        r"lifecycle transition 'complete'",
+    ):
+        read_xes(path, lifecycle="complete")
+    one = text[: text.index("</trace>") + len("</trace>\n")] + "</log>\n"
+    path = write(tmp_path, "one.xes", one)
+    assert read_xes(path, lifecycle="complete").demos == [["a", "b", "c"]]
+    assert [r.event_lines for r in iter_xes(path, lifecycle="complete")] == [[4, 6, 7]]
+    with pytest.raises(DemoError, match=r"repeated action .*'a'"):
+        templan.learn(read_xes(path))
