@@ -147,6 +147,49 @@ def test_tree_shapes(py_trees: Any) -> None:
     assert long.name == "<a ... i> (9 actions)"
 
 
+@pytest.mark.parametrize(
+    "text", ["{a {b c d} e}", "{{a b c} {d e f} g}", "<{a b c} [{d {e f g} h} i]>"]
+)
+def test_nested_r_groups_run_exactly_their_plans(py_trees: Any, text: str) -> None:
+    """An r-group holding r-groups of 3+ children keeps one copy of its children."""
+    from templan.interop.py_trees import Reversible, progress, to_py_trees
+
+    model = parse(text)
+    seen = set()
+    for seed in range(10 * model.count()):
+        rng = random.Random(seed)
+        stubs = Recorder(py_trees, rng)
+        root = to_py_trees(model, stubs, rng=rng)
+        _run(py_trees, root)
+        assert root.status == py_trees.common.Status.SUCCESS
+        assert stubs.started == stubs.log == list(progress(root).prefix)
+        seen.add(tuple(stubs.log))
+    assert seen == set(model.plans())
+    if text == "{a {b c d} e}":
+        root = to_py_trees(model)
+        assert isinstance(root, Reversible) and [c.name for c in root.children] == [
+            "a",
+            "{b c d}",
+            "e",
+        ]
+        assert isinstance(root.children[1], py_trees.composites.Selector)
+
+
+def test_nested_r_groups_give_a_linear_size_tree(py_trees: Any) -> None:
+    """Copying both directions at every level would double the tree per level."""
+    from templan.interop.py_trees import to_py_trees
+
+    depth = 14  # copies at every level: 2^14 copies of {a b c}
+    text = "{a b c}"
+    for i in range(depth):
+        text = f"{{x{i} {text} y{i}}}"
+    model = parse(text)
+    root = to_py_trees(model)
+    size = sum(1 for _ in root.iterate())
+    n = len(model.actions)
+    assert size <= 4 * n, (size, n)  # guards, actions, groups, and one copy of {a b c}
+
+
 def test_single_action(py_trees: Any) -> None:
     from templan.interop.py_trees import progress, to_py_trees
 

@@ -166,7 +166,24 @@ def _classes() -> dict[str, Any]:
         def stop(self, new_status: Any = Status.INVALID) -> None:
             Composite.stop(self, new_status)
 
-    _CLASSES.update(Guard=Guard, EitherWay=EitherWay, AnyOrder=AnyOrderImpl, py_trees=py_trees)
+    class ReversibleImpl(AnyOrderImpl):  # type: ignore[misc, valid-type]
+        """Run an r-group's children once each, forwards or backwards.
+
+        For an r-group that holds other r-groups of three or more children,
+        where two copies of the children (a Selector over two Sequences)
+        would double the tree at every level.  The next child is chosen
+        like :class:`AnyOrder`'s (the executor lets only the first or the
+        last child start an r-group, and then only the next one in that
+        direction), so it runs exactly the orders of the Selector form.
+        """
+
+    _CLASSES.update(
+        Guard=Guard,
+        EitherWay=EitherWay,
+        AnyOrder=AnyOrderImpl,
+        Reversible=ReversibleImpl,
+        py_trees=py_trees,
+    )
     return _CLASSES
 
 
@@ -184,8 +201,8 @@ have succeeded, it succeeds.
 
 
 def __getattr__(name: str) -> Any:
-    if name == "AnyOrder":
-        return _classes()["AnyOrder"]
+    if name in ("AnyOrder", "Reversible"):
+        return _classes()[name]
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
@@ -254,9 +271,9 @@ def to_py_trees(
         How to build each action's behaviour: a mapping from action name to
         a factory (a callable with no argument returning a new
         ``py_trees.behaviour.Behaviour``), or one callable taking the action
-        name.  A factory may be called more than once, since an r-group of
-        three or more children holds its children twice (once per
-        direction).  Actions without a factory get a stub that succeeds at
+        name.  A factory may be called twice for one action, since an
+        r-group of three or more children may hold its children twice
+        (once per direction).  Actions without a factory get a stub that succeeds at
         once (``py_trees.behaviours.Success``).
     domain : templan.domain.Domain, optional
         Guard the actions by the domain's preconditions too: the guards ask
@@ -290,11 +307,16 @@ def to_py_trees(
     Notes
     -----
     Built without recursion: one behaviour per group and two per action
-    (the guard and the action), times two below each r-group of three or
-    more children.  py_trees ticks recursively (one generator per level),
-    so a model nested deeper than the recursion limit can be built but not
-    ticked.  Each guard costs an O(depth) executor check per start; each
-    :class:`AnyOrder` choice asks for the valid next actions.
+    (the guard and the action), times two below an r-group of three or
+    more children, which becomes a Selector over its two Sequences.  An
+    r-group that holds such r-groups itself becomes a ``Reversible``
+    composite instead (its children once, run forwards or backwards as the
+    executor allows), so nothing is copied more than once and the tree has
+    O(n) behaviours however the r-groups nest.  py_trees ticks
+    recursively (one generator per level), so a model nested deeper than
+    the recursion limit can be built but not ticked.  Each guard costs an
+    O(depth) executor check per start; each :class:`AnyOrder` (or
+    ``Reversible``) choice asks for the valid next actions.
 
     Examples
     --------
@@ -359,10 +381,19 @@ def _build(
     A task ``(v, slots, i, built)`` builds node `v` into ``slots[i]``: first
     (``built`` is None) it queues its children into a fresh list, then,
     popped again with that list filled, it makes the group's behaviour.
-    Below an r-group of three or more children every child is built twice.
+    Below an innermost r-group of three or more children every child is
+    built twice; an r-group holding such groups is a ``Reversible``.
     """
     kind, children, names, start, end = tree.kind, tree.children, tree.names, tree.start, tree.end
     guard, either, any_order = classes["Guard"], classes["EitherWay"], classes["AnyOrder"]
+    reversible = classes["Reversible"]
+    # holds_r3[v]: the subtree of v has an r-group of three or more children.
+    holds_r3 = [False] * len(kind)
+    for v in reversed(tree.preorder):
+        kids = children[v]
+        if kids is not None:
+            below = any(holds_r3[c] for c in kids)
+            holds_r3[v] = below or (kind[v] == R and len(kids) > 2)
     sequence = py_trees.composites.Sequence
     result: list[Any] = [None]
     stack: list[tuple[int, list[Any], int, list[Any] | None]] = [(tree.root, result, 0, None)]
@@ -375,7 +406,7 @@ def _build(
         assert kids is not None
         k = kind[v]
         m = len(kids)
-        twice = k == R and m > 2
+        twice = k == R and m > 2 and not any(holds_r3[c] for c in kids)
         if built is None:
             built = [None] * (2 * m if twice else m)
             stack.append((v, slots, i, built))
@@ -395,6 +426,8 @@ def _build(
                 ],
                 rng,
             )
+        elif k == R and m > 2:
+            node = reversible(name, built, tracker, [(start[c], end[c]) for c in kids], rng)
         else:
             node = any_order(name, built, tracker, [(start[c], end[c]) for c in kids], rng)
         slots[i] = node
