@@ -574,6 +574,8 @@ def learn(
         names = [a for a in _SPLIT.split(floating or "") if a]
         robust = {"floating": "auto" if floating == "auto" else (names or None)}
         robust["outliers"] = outliers
+    if lifecycle is not None and not lifecycle.strip():
+        raise click.BadParameter("name a transition, such as complete", param_hint="--lifecycle")
     if engine == "dask":
         if lifecycle is not None:
             raise click.UsageError("--lifecycle goes with --engine local")
@@ -636,7 +638,9 @@ def learn(
 
 def _file_size(path: str, kind: str) -> int | None:
     """Bytes a streaming read of `path` goes through (CSV: two passes), if known."""
-    if path == "-" or path.endswith(".gz"):
+    from .readers import is_regular_file
+
+    if path.endswith(".gz") or not is_regular_file(path):
         return None
     return os.path.getsize(path) * (2 if kind == "csv" else 1)
 

@@ -36,7 +36,9 @@ from __future__ import annotations
 import csv
 import gzip
 import math
+import os
 import re
+import stat
 import sys
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
@@ -65,6 +67,7 @@ __all__ = [
     "iter_text",
     "iter_csv",
     "iter_xes",
+    "is_regular_file",
     "read_model",
     "parse_timestamp",
     "guess_format",
@@ -555,6 +558,16 @@ class _Clock:
         return value
 
 
+def _lifecycle(transition: str | None) -> str | None:
+    """The lifecycle transition to keep, normalised; refuses an empty one."""
+    if transition is None:
+        return None
+    keep = transition.strip().lower()
+    if not keep:
+        raise ValueError("lifecycle must name a transition, such as 'complete'")
+    return keep
+
+
 def _order_case(
     path: str,
     events: list[tuple[Any, int, str]],
@@ -614,7 +627,8 @@ def read_csv(
         Keep only the events whose ``lifecycle:transition`` column is this
         transition (``complete``, say, for a log that records both the
         start and the end of every activity), compared without case;
-        events with an empty cell are kept.  ``None``: keep every event.
+        events with an empty cell are kept, and a case left without events
+        is skipped.  ``None``: keep every event.
     progress : callable, optional
         Called now and then with the number of bytes read since the last call.
 
@@ -674,8 +688,10 @@ def iter_csv(
 ) -> Iterator[DemoRecord]:
     """Yield the cases of a CSV event log one at a time, as :func:`read_csv` orders them.
 
-    The parameters, the order of the demos and the errors are those of
-    :func:`read_csv`; only memory differs.
+    The parameters, the demos and their order are those of
+    :func:`read_csv`; only memory differs, and, in a file with several
+    problems, which one is reported (a case is checked as soon as it is
+    complete, before the rest of the file is read).
 
     Notes
     -----
@@ -684,9 +700,11 @@ def iter_csv(
     case that started before it has been yielded.  Memory holds the case
     ids (O(K) short strings for K cases) and the events of the cases in
     progress: one case for a log grouped by case, the cases that overlap
-    in time for a log sorted by timestamp.  Standard input cannot be read
-    twice, so for ``"-"`` every event is kept until the end, as
-    :func:`read_csv` does.  `progress` is told about both passes.
+    in time for a log sorted by timestamp.  Standard input, pipes and
+    FIFOs cannot be read twice, so for them (and anything else that is not
+    a regular file, see :func:`is_regular_file`) every event is kept until
+    the end, as :func:`read_csv` does.  `progress` is told about both
+    passes.
 
     Examples
     --------
@@ -704,11 +722,27 @@ def iter_csv(
     label = _label(path)
     options = _CsvOptions(case, activity, timestamp, delimiter, sanitize, lifecycle)
     last: dict[str, int] | None = None
-    if path != "-":
+    if is_regular_file(path):
         last = {}
         for line, case_id, _, _ in _csv_file(path, options, progress, timed=False):
             last[case_id] = line
     yield from _csv_cases(label, _csv_file(path, options, progress), last)
+
+
+def is_regular_file(path: str) -> bool:
+    """Can `path` be read twice: a regular file (not ``"-"``, a pipe or a FIFO)?
+
+    Examples
+    --------
+    >>> is_regular_file("-"), is_regular_file("/dev/stdin")
+    (False, False)
+    """
+    if path == "-":
+        return False
+    try:
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except (OSError, ValueError):
+        return False
 
 
 def _open_text(path: str) -> Any:
@@ -857,8 +891,8 @@ def _csv_events(
     life_col = -1
     keep = ""
     if options.lifecycle is not None:
+        keep = _lifecycle(options.lifecycle) or ""
         life_col = column(LIFECYCLE, "lifecycle")
-        keep = options.lifecycle.strip().lower()
     width = max(case_col, act_col, time_col, life_col) + 1
     if not timed:
         time_col = -1
@@ -959,7 +993,8 @@ def read_xes(
     lifecycle : str, optional
         Keep only the events whose ``lifecycle:transition`` attribute is
         this transition (``complete``, say), compared without case; events
-        without the attribute are kept.  ``None``: keep every event.
+        without the attribute are kept, and a trace left without events is
+        skipped.  ``None``: keep every event.
     progress : callable, optional
         Called now and then with the number of bytes read since the last call.
 
@@ -1042,9 +1077,9 @@ def iter_xes(
     clock = _Clock(label)
     time_key = timestamp or TIMESTAMP
     use_time = timestamp != ""
-    keep = None if lifecycle is None else lifecycle.strip().lower()
+    keep = _lifecycle(lifecycle)
     event_life: str | None = None
-    dropped = 0
+    dropped = skipped = 0
     attribute_tags = _ATTRIBUTE_TAGS
     parser: XMLPullParser[Any] = XMLPullParser(events=("start", "end"))
     feed = parser.feed
@@ -1126,11 +1161,13 @@ def iter_xes(
                 elif depth == 2 and in_trace:
                     in_trace = False
                     name = trace_name if trace_name is not None else f"trace {traces + 1}"
+                    if not trace_events and dropped:  # only other transitions: skipped
+                        skipped += 1
+                        root.remove(elem)
+                        depth -= 1
+                        continue
                     if not trace_events:
-                        also = (
-                            "" if not dropped else f" with the lifecycle transition {lifecycle!r}"
-                        )
-                        raise DemoError(f"{label}:{trace_line}: trace {name!r} has no events{also}")
+                        raise DemoError(f"{label}:{trace_line}: trace {name!r} has no events")
                     actions, where = _order_case(label, trace_events, name)
                     traces += 1
                     trace_events = []
@@ -1147,6 +1184,11 @@ def iter_xes(
             f"{label}:{line}: not well-formed XML ({message}, column {column + 1})"
         ) from None
     if not traces:
+        if skipped:
+            raise DemoError(
+                f"{label}: no event has the lifecycle transition {lifecycle!r} "
+                f"({skipped} traces have only other ones)"
+            )
         raise DemoError(f"{label}: no traces in the log")
     if timestamp and not time_seen:
         raise DemoError(f"{label}: no event has a {timestamp!r} attribute")

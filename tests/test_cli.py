@@ -184,6 +184,20 @@ def test_learn_locates_an_error_in_a_later_file(tmp_path: Path) -> None:
         assert f"{second}:7: case 'k2': repeated action 'b' (first at line 5)" in result.stderr
 
 
+def test_learn_csv_from_a_pipe_named_as_a_path(tmp_path: Path) -> None:
+    log = tmp_path / "ok.csv"
+    log.write_text("case:concept:name,concept:name\nx,a\ny,b\nx,b\ny,a\n")
+    result = subprocess.run(  # a pipe, named by a path: read once, not twice
+        f"cat {log} | {sys.executable} -m templan learn --format csv /dev/stdin",
+        shell=True,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=60,
+    )
+    assert (result.returncode, result.stdout, result.stderr) == (0, "{a b}\n", "")
+
+
 def test_learn_lifecycle_filter(tmp_path: Path) -> None:
     log = tmp_path / "life.csv"
     rows = ["case:concept:name,concept:name,lifecycle:transition"]
@@ -196,6 +210,8 @@ def test_learn_lifecycle_filter(tmp_path: Path) -> None:
     assert run("learn", str(log), "--lifecycle", "complete").stdout == "<{a b} c>\n"
     text = run("learn", d("kitting.txt"), "--lifecycle", "complete")
     assert text.exit_code == 2 and "--lifecycle applies to CSV and XES files only" in text.stderr
+    empty = run("learn", str(log), "--lifecycle", " ")
+    assert empty.exit_code == 2 and "name a transition" in empty.stderr
     dask = run("learn", str(log), "--lifecycle", "complete", "--engine", "dask")
     assert dask.exit_code == 2 and "--lifecycle goes with --engine local" in dask.stderr
 

@@ -340,3 +340,25 @@ def test_missing_extra_gives_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> N
         r'pip install "templan\[interop\]"',
     ):
         module.to_py_trees(parse("<a b>"))
+
+
+@pytest.mark.parametrize("nested", [False, True])
+def test_an_r_group_tries_the_other_way_when_its_first_action_fails(
+    py_trees: Any, nested: bool
+) -> None:
+    """Selector (innermost) and Reversible (nested) r-groups fall back the same way."""
+    from templan.interop.py_trees import progress, to_py_trees
+
+    model = parse("{a {b c d} e}" if nested else "{a c e}")
+    stubs = Recorder(py_trees, random.Random(0), fail="a")
+    root = to_py_trees(model, stubs)
+    _run(py_trees, root)
+    assert root.status == py_trees.common.Status.FAILURE
+    middle = ["b", "c", "d"] if nested else ["c"]
+    assert stubs.log == ["e", *middle] == list(progress(root).prefix)  # then 'a' fails again
+    assert stubs.started == ["a", "e", *middle, "a"]
+    ok = Recorder(py_trees, random.Random(0), fail="e")
+    root = to_py_trees(model, ok)
+    _run(py_trees, root)
+    assert root.status == py_trees.common.Status.FAILURE  # 'a' ran: no way back
+    assert ok.log == ["a", *middle] and ok.started == ["a", *middle, "e"]  # 'e' tried once

@@ -668,15 +668,50 @@ def test_xes_lifecycle_keeps_one_transition(tmp_path: Path) -> None:
         + "</trace>\n</log>\n"
     )
     path = write(tmp_path, "life.xes", text)
+    assert read_xes(path, lifecycle="complete").demos == [["a", "b", "c"]]  # trace 2 skipped
+    only_start = write(
+        tmp_path,
+        "start.xes",
+        "<log>\n<trace>\n"
+        + event("a", "start")
+        + "</trace>\n<trace>\n"
+        + event("b", "start")
+        + "</trace>\n</log>\n",
+    )
     with pytest.raises(
-        DemoError,
-        match=r"life\.xes:9: trace 'trace 2' has no events with the "
-        r"lifecycle transition 'complete'",
+        DemoError, match=r"no event has the lifecycle transition 'complete' \(2 trace"
     ):
-        read_xes(path, lifecycle="complete")
+        read_xes(only_start, lifecycle="complete")
+    with pytest.raises(ValueError, match="lifecycle must name a transition"):
+        read_xes(path, lifecycle=" ")
     one = text[: text.index("</trace>") + len("</trace>\n")] + "</log>\n"
     path = write(tmp_path, "one.xes", one)
     assert read_xes(path, lifecycle="complete").demos == [["a", "b", "c"]]
     assert [r.event_lines for r in iter_xes(path, lifecycle="complete")] == [[4, 6, 7]]
     with pytest.raises(DemoError, match=r"repeated action .*'a'"):
         templan.learn(read_xes(path))
+
+
+def test_iter_csv_reads_a_fifo_once(tmp_path: Path) -> None:
+    """A FIFO (or a pipe given as /dev/stdin) cannot be read twice: one pass, all kept."""
+    import os
+    import threading
+
+    from templan.readers import is_regular_file
+
+    fifo = tmp_path / "log.csv"
+    os.mkfifo(fifo)
+    text = "case:concept:name,concept:name\nx,a\ny,b\nx,b\ny,a\n"
+
+    def writer() -> None:
+        with open(fifo, "w") as out:
+            out.write(text)
+
+    thread = threading.Thread(target=writer)
+    thread.start()
+    try:
+        assert not is_regular_file(str(fifo))
+        assert [r.demo for r in iter_csv(str(fifo))] == [["a", "b"], ["b", "a"]]
+    finally:
+        thread.join(timeout=10)
+    assert is_regular_file(write(tmp_path, "plain.csv", text))

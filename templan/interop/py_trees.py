@@ -9,7 +9,9 @@ model                    behaviour tree
 =======================  ====================================================
 action                   the action's behaviour, under a guard
 s-group ``<C1 .. Ck>``   ``Sequence(C1, .., Ck)``
-r-group ``{C1 .. Ck}``   ``Selector(Sequence(C1, .., Ck), Sequence(Ck, .., C1))``
+r-group ``{C1 .. Ck}``   ``Selector(Sequence(C1, .., Ck), Sequence(Ck, .., C1))``;
+                         ``Reversible(C1, .., Ck)`` if it holds r-groups of 3+
+                         children (one copy of them, not two per level)
 u-group ``[C1 .. Ck]``   :class:`AnyOrder` ``(C1, .., Ck)``
 r-group ``{C1 C2}``      :class:`AnyOrder` ``(C1, C2)`` (the same model)
 =======================  ====================================================
@@ -86,17 +88,36 @@ def _classes() -> dict[str, Any]:
             return status
 
     class EitherWay(Selector):  # type: ignore[misc, valid-type]
-        """A Selector over an r-group's two Sequences; `rng` picks which to try first."""
+        """A Selector over an r-group's two Sequences; `rng` picks which to try first.
 
-        def __init__(self, name: str, children: list[Any], rng: random.Random | None):
+        The second Sequence is tried only when the first failed before any
+        action of the group ran (else the group has started one way).
+        """
+
+        def __init__(
+            self, name: str, children: list[Any], tracker: Executor, rng: random.Random | None
+        ):
             super().__init__(name=name, memory=True, children=children)
+            self.tracker = tracker
             self.rng = rng
+            self.before = 0
 
         def tick(self) -> Iterator[Any]:
-            if self.status != Status.RUNNING and self.rng is not None:
-                if self.rng.random() < 0.5:
+            if self.status != Status.RUNNING:
+                if self.rng is not None and self.rng.random() < 0.5:
                     self.children.reverse()
-            yield from super().tick()
+                self.before = len(self.tracker)
+            first = self.children[0]
+            for node in super().tick():
+                if (
+                    node is first
+                    and node.status == Status.FAILURE
+                    and len(self.tracker) != self.before
+                ):
+                    self.stop(Status.FAILURE)
+                    yield self
+                    return
+                yield node
 
     class AnyOrderImpl(Composite):  # type: ignore[misc, valid-type]
         __doc__ = _ANY_ORDER_DOC
@@ -174,8 +195,58 @@ def _classes() -> dict[str, Any]:
         would double the tree at every level.  The next child is chosen
         like :class:`AnyOrder`'s (the executor lets only the first or the
         last child start an r-group, and then only the next one in that
-        direction), so it runs exactly the orders of the Selector form.
+        direction), so it runs exactly the orders of the Selector form; and
+        like the Selector, when the first child fails before any action of
+        the group has run, it tries the other direction once.
         """
+
+        def tick(self) -> Iterator[Any]:
+            status: Any = self.status  # type: ignore[has-type]
+            if status != Status.RUNNING:
+                for child in self.children:
+                    if child.status != Status.INVALID:
+                        child.stop(Status.INVALID)
+                self.current_child = None
+                self.finished = set()
+                self.tried: set[int] = set()
+                self.before = len(self.tracker)
+                self.initialise()
+            while True:
+                if self.current_child is None:
+                    if len(self.finished) == len(self.children):
+                        self.stop(Status.SUCCESS)
+                        yield self
+                        return
+                    options = self.choices()
+                    if not self.finished:  # the first child: not one that failed
+                        options = [c for c in options if self.children.index(c) not in self.tried]
+                    if not options:
+                        self.stop(Status.FAILURE)
+                        yield self
+                        return
+                    pick = self.rng.choice(options) if self.rng is not None else options[0]
+                    self.current_child = pick
+                child = self.current_child
+                retry = False
+                for node in child.tick():
+                    yield node
+                    if node is child and node.status != Status.SUCCESS:
+                        if node.status == Status.RUNNING:
+                            self.status = Status.RUNNING
+                            yield self
+                            return
+                        if not self.finished and len(self.tracker) == self.before:
+                            retry = True  # nothing of the group ran: the other way
+                            break
+                        self.stop(node.status)
+                        yield self
+                        return
+                if retry:
+                    self.tried.add(self.children.index(child))
+                    self.current_child = None
+                    continue
+                self.finished.add(self.children.index(child))
+                self.current_child = None
 
     _CLASSES.update(
         Guard=Guard,
@@ -424,6 +495,7 @@ def _build(
                     sequence(name="forward", memory=True, children=built[:m]),
                     sequence(name="backward", memory=True, children=built[m:][::-1]),
                 ],
+                tracker,
                 rng,
             )
         elif k == R and m > 2:
