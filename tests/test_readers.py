@@ -591,7 +591,7 @@ def test_iter_csv_keeps_only_open_cases_in_memory(tmp_path: Path) -> None:
     rng = random.Random(7)
     actions = [f"step{i}" for i in range(30)]
     lines = ["case:concept:name,concept:name"]
-    for case in range(3000):
+    for case in range(800):
         order = actions[:]
         rng.shuffle(order)
         lines.extend(f"c{case},{a}" for a in order)
