@@ -364,7 +364,7 @@ def learn_robust(
     *,
     floating: str | Iterable[str] | None = "auto",
     outliers: int = 0,
-    alpha: float = 0.001,
+    alpha: float = 0.01,
     min_bits: float = 3.0,
     scope: str = "group",
     max_floating: int | None = None,
@@ -394,7 +394,7 @@ def learn_robust(
         significant when any one demo is left out, so that one mistaken demo
         cannot make its actions look floating.
     alpha : float
-        Chance level for "auto" (default 0.001).
+        Chance level for "auto" (default 0.01).
     min_bits : float
         For "auto", the least structure a floating action's removal must
         restore, in bits (3: its group's arrangements divided by 8 at
