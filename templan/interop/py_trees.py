@@ -149,6 +149,13 @@ def _classes() -> dict[str, Any]:
                     out.append(child)
             return out
 
+        def begin(self) -> None:
+            """Called when the composite starts (not when it resumes)."""
+
+        def retries(self, child: Any) -> bool:
+            """May another child be tried after `child` failed?  Never here."""
+            return False
+
         def tick(self) -> Iterator[Any]:
             status: Any = self.status  # type: ignore[has-type]
             if status != Status.RUNNING:
@@ -157,6 +164,8 @@ def _classes() -> dict[str, Any]:
                         child.stop(Status.INVALID)
                 self.current_child = None
                 self.finished = set()
+                self.tried: set[int] = set()
+                self.begin()
                 self.initialise()
             while True:
                 if self.current_child is None:
@@ -172,16 +181,23 @@ def _classes() -> dict[str, Any]:
                     pick = self.rng.choice(options) if self.rng is not None else options[0]
                     self.current_child = pick
                 child = self.current_child
+                retry = False
                 for node in child.tick():
                     yield node
                     if node is child and node.status != Status.SUCCESS:
                         if node.status == Status.RUNNING:
                             self.status = Status.RUNNING
+                        elif self.retries(child):
+                            retry = True
+                            break
                         else:
                             self.stop(node.status)
                         yield self
                         return
-                self.finished.add(self.children.index(child))
+                if retry:
+                    self.tried.add(self.children.index(child))
+                else:
+                    self.finished.add(self.children.index(child))
                 self.current_child = None
 
         def stop(self, new_status: Any = Status.INVALID) -> None:
@@ -200,53 +216,18 @@ def _classes() -> dict[str, Any]:
         the group has run, it tries the other direction once.
         """
 
-        def tick(self) -> Iterator[Any]:
-            status: Any = self.status  # type: ignore[has-type]
-            if status != Status.RUNNING:
-                for child in self.children:
-                    if child.status != Status.INVALID:
-                        child.stop(Status.INVALID)
-                self.current_child = None
-                self.finished = set()
-                self.tried: set[int] = set()
-                self.before = len(self.tracker)
-                self.initialise()
-            while True:
-                if self.current_child is None:
-                    if len(self.finished) == len(self.children):
-                        self.stop(Status.SUCCESS)
-                        yield self
-                        return
-                    options = self.choices()
-                    if not self.finished:  # the first child: not one that failed
-                        options = [c for c in options if self.children.index(c) not in self.tried]
-                    if not options:
-                        self.stop(Status.FAILURE)
-                        yield self
-                        return
-                    pick = self.rng.choice(options) if self.rng is not None else options[0]
-                    self.current_child = pick
-                child = self.current_child
-                retry = False
-                for node in child.tick():
-                    yield node
-                    if node is child and node.status != Status.SUCCESS:
-                        if node.status == Status.RUNNING:
-                            self.status = Status.RUNNING
-                            yield self
-                            return
-                        if not self.finished and len(self.tracker) == self.before:
-                            retry = True  # nothing of the group ran: the other way
-                            break
-                        self.stop(node.status)
-                        yield self
-                        return
-                if retry:
-                    self.tried.add(self.children.index(child))
-                    self.current_child = None
-                    continue
-                self.finished.add(self.children.index(child))
-                self.current_child = None
+        def begin(self) -> None:
+            self.before = len(self.tracker)
+
+        def retries(self, child: Any) -> bool:
+            # Nothing of the group ran: the other way (each first child once).
+            return not self.finished and len(self.tracker) == self.before
+
+        def choices(self) -> list[Any]:
+            options = super().choices()
+            if self.finished:
+                return options
+            return [c for c in options if self.children.index(c) not in self.tried]
 
     _CLASSES.update(
         Guard=Guard,
