@@ -262,9 +262,7 @@ def check(model: TEM, plan: Sequence[str]) -> PlanCheck:
                 problems.append(Problem(None, a, "missing"))
     if problems:
         return PlanCheck(False, tuple(problems), seq)  # type: ignore[arg-type]
-    pos = [0] * tree.n
-    for p, a in enumerate(seq):
-        pos[index[a]] = p  # type: ignore[index]
+    pos = [seen[a] for a in tree.names]  # every action once: its position
     if tree.kind[tree.root] == LEAF or accepts_positions(tree, pos):
         return PlanCheck(True, (), seq)  # type: ignore[arg-type]
     # Invalid: walk the plan to find the first action that leaves the model.

@@ -789,15 +789,6 @@ def _csv_cases(
         actions, where = _order_case(label, case_events, case_id)
         return DemoRecord(actions, case_events[0][1], where, case_id)
 
-    if last is None:
-        for line, case_id, action, when in events:
-            case_events = get(case_id)
-            if case_events is None:
-                cases[case_id] = case_events = []
-            case_events.append((when, line, action))
-        for case_id in list(cases):
-            yield record(case_id)
-        return
     order: deque[str] = deque()
     complete: set[str] = set()
     for line, case_id, action, when in events:
@@ -806,14 +797,14 @@ def _csv_cases(
             cases[case_id] = case_events = []
             order.append(case_id)
         case_events.append((when, line, action))
-        if last.get(case_id) == line:
+        if last is not None and last.get(case_id) == line:
             del last[case_id]
             complete.add(case_id)
             while order and order[0] in complete:
                 head = order.popleft()
                 complete.discard(head)
                 yield record(head)
-    while order:  # (only if the file changed between the two passes)
+    while order:  # without `last`, every case; with it, only if the file changed
         yield record(order.popleft())
 
 
