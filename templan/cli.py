@@ -50,7 +50,7 @@ from typing import IO, Any, TypeVar
 import click
 
 from . import __version__
-from .errors import DemoError, PlanError, TemplanError, UnknownActionError
+from .errors import BudgetExceededError, DemoError, PlanError, TemplanError, UnknownActionError
 from .readers import DemoSource, ModelSource, read_demo_lines
 
 __all__ = ["cli", "main"]
@@ -63,6 +63,8 @@ EXIT_OK, EXIT_NO, EXIT_CANNOT, EXIT_INTERNAL = 0, 1, 2, 3
 EXIT_PIPE = 141
 #: Seconds of work before a progress bar appears (short jobs show nothing).
 PROGRESS_DELAY = 0.5
+#: Longest line of an error message; longer ones keep their start and end.
+MESSAGE_WIDTH = 1000
 
 _SPLIT = re.compile(r"[\s,]+")
 _CONTEXT = {"help_option_names": ["-h", "--help"], "max_content_width": 100}
@@ -85,9 +87,12 @@ class UserError(click.ClickException):
 
     def show(self, file: IO[Any] | None = None) -> None:
         """Print the message on stderr, every line prefixed by ``templan: error:``."""
+        from .errors import shorten
+
         stream = file if file is not None else _stream("stderr")
         for line in self.format_message().splitlines() or [""]:
-            click.echo(f"templan: error: {line}", file=stream)
+            # A huge name (a 1 GB action, say) must not make a huge line.
+            click.echo(f"templan: error: {shorten(line, MESSAGE_WIDTH)}", file=stream)
 
 
 def _os_message(err: OSError) -> str:
@@ -113,11 +118,20 @@ class TemplanGroup(click.Group):
     with 3; a closed output pipe exits quietly with 141.
     """
 
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        """A bare ``templan`` (or ``templan domain``) prints its help and exits with 0."""
+        if not args and self.no_args_is_help and not ctx.resilient_parsing:
+            click.echo(ctx.get_help())
+            ctx.exit(EXIT_OK)
+        return super().parse_args(ctx, args)
+
     def invoke(self, ctx: click.Context) -> Any:
         try:
             return super().invoke(ctx)
         except (click.exceptions.ClickException, click.exceptions.Exit, click.exceptions.Abort):
             raise
+        except BudgetExceededError as err:
+            raise UserError(str(err.with_hint(_budget_hint(err)))) from None
         except TemplanError as err:
             raise UserError(str(err)) from None
         except BrokenPipeError:
@@ -264,6 +278,39 @@ class Busy:
 
 
 # -- shared pieces --------------------------------------------------------------------------------
+class InputFile(click.ParamType):
+    """A file to read: a path, ``-`` for stdin, or the name of a shipped example.
+
+    The value is the path to open (an example's installed file for its name,
+    ``DIR/domain.yaml`` for a folder holding one).  A file that does not
+    exist is bad input, not bad usage: one ``templan: error:`` line
+    (with the example it may mean), exit code 2.
+    """
+
+    name = "file"
+
+    def __init__(self, *, allow_dash: bool = True, kind: str | None = None):
+        self.allow_dash = allow_dash
+        self.kind = kind
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> str:
+        from .examples import hint, resolve
+
+        spec = os.fspath(value)
+        if spec == "-" and self.allow_dash:
+            return spec
+        path = resolve(spec)
+        if os.path.isdir(path):
+            raise UserError(f"{spec}: is a directory, not a file")
+        if os.path.exists(path):  # a file, or a pipe such as /dev/stdin
+            return path
+        message = f"{spec}: no such file"
+        suggestion = hint(spec, self.kind)
+        if suggestion:
+            message += f" ({suggestion})"
+        raise UserError(message)
+
+
 def json_option(f: Callable[..., Any]) -> Callable[..., Any]:
     """The ``--json`` flag (parameter ``as_json``)."""
     return click.option(
@@ -280,6 +327,65 @@ def compact_option(f: Callable[..., Any]) -> Callable[..., Any]:
     )(f)
 
 
+#: Default work budget of the domain commands: generous for 30-100-action
+#: domains (which need thousands of states), bounded for the rest.
+DEFAULT_MAX_STATES = 2_000_000
+DEFAULT_MAX_SECONDS = 60.0
+
+
+def budget_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Add ``--max-states`` and ``--max-seconds`` (0 means no limit)."""
+    func = click.option(
+        "--max-seconds",
+        type=click.FloatRange(min=0),
+        default=DEFAULT_MAX_SECONDS,
+        show_default=True,
+        metavar="S",
+        help="Stop a search after S seconds (0: no limit).",
+    )(func)
+    return click.option(
+        "--max-states",
+        type=click.IntRange(min=0),
+        default=DEFAULT_MAX_STATES,
+        show_default=True,
+        metavar="N",
+        help="Stop a search after N states (0: no limit).",
+    )(func)
+
+
+def _budget(max_states: int, max_seconds: float) -> dict[str, Any]:
+    """The budget options as keywords of the domain methods (0 is None: no limit)."""
+    return {"max_states": max_states or None, "max_seconds": max_seconds or None}
+
+
+def _budget_hint(err: BudgetExceededError) -> str:
+    """How to raise the budget on the command line."""
+    parts = []
+    if err.max_states is not None:
+        parts.append(f"--max-states {err.max_states * 10}")
+    if err.max_seconds is not None:
+        parts.append(f"--max-seconds {err.max_seconds * 10:g}")
+    if not parts:
+        return ""
+    return "raise the budget with " + " or ".join(parts) + ", or 0 for no limit"
+
+
+def draw_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """``-n/--number`` and ``--seed`` of the commands that draw plans at random."""
+    func = click.option("--seed", type=int, default=None, help="Seed for a reproducible draw.")(
+        func
+    )
+    return click.option(
+        "-n",
+        "--number",
+        type=click.IntRange(min=0),
+        default=1,
+        show_default=True,
+        metavar="N",
+        help="How many plans to draw.",
+    )(func)
+
+
 def model_argument(f: Callable[..., Any]) -> Callable[..., Any]:
     """The ``MODEL`` argument (read it with :func:`open_model`)."""
     return click.argument("model", metavar="MODEL")(f)
@@ -287,7 +393,9 @@ def model_argument(f: Callable[..., Any]) -> Callable[..., Any]:
 
 def emit_json(data: Any) -> None:
     """Print `data` as indented JSON (non-ASCII kept)."""
-    click.echo(json.dumps(data, indent=2, ensure_ascii=False))
+    from ._numbers import dumps_json
+
+    click.echo(dumps_json(data, indent=2, ensure_ascii=False))  # exact counts of any size
 
 
 def note(message: str) -> None:
@@ -323,15 +431,9 @@ def plan_text(plan: Sequence[str], compact: bool = False) -> str:
 
 
 def _echo_lines(lines: Iterable[str]) -> None:
-    """Print lines, a thousand at a time."""
-    buffer: list[str] = []
-    for line in lines:
-        buffer.append(line)
-        if len(buffer) >= 1000:
-            click.echo("\n".join(buffer))
-            buffer.clear()
-    if buffer:
-        click.echo("\n".join(buffer))
+    """Print lines as they come: the first at once, then in batches (see :func:`_chunks`)."""
+    for chunk in _chunks(lines, 1000):
+        click.echo("\n".join(chunk))
 
 
 def _emit_json_array(items: Iterable[Any]) -> None:
@@ -344,13 +446,23 @@ def _emit_json_array(items: Iterable[Any]) -> None:
     click.echo("[]" if first else "\n]")
 
 
-def _chunks(items: Iterable[T], size: int) -> Iterator[list[T]]:
+def _chunks(items: Iterable[T], size: int, wait: float = 0.1) -> Iterator[list[T]]:
+    """`items` in lists: the first item alone, then `size` items or `wait` seconds' worth.
+
+    So output streams (``templan sample -n 1000000 | head -2`` prints at
+    once) while long runs still write in large, cheap batches.
+    """
     chunk: list[T] = []
+    clock = time.monotonic
+    last = clock()
+    started = False
     for item in items:
         chunk.append(item)
-        if len(chunk) >= size:
+        if not started or len(chunk) >= size or clock() - last >= wait:
             yield chunk
             chunk = []
+            last = clock()
+            started = True
     if chunk:
         yield chunk
 
@@ -407,25 +519,16 @@ def _with_hint(err: DemoError, k: int, sanitize: bool) -> DemoError:
     return DemoError(err.reason, demo=k, position=err.position, action=err.action, hint=hint)
 
 
-def _write_atomic(path: str, text: str) -> None:
-    """Write `text` to `path` through a temporary file (never half a file)."""
-    import tempfile
+def _write_atomic(
+    path: str, text: str, inputs: Iterable[str | None] = (), option: str = ""
+) -> None:
+    """Write `text` to `path` safely (``templan._io``: never half a file, links and
+    modes kept, FIFOs and devices written through), refusing a path that is one
+    of the command's `inputs`."""
+    from ._io import refuse_inputs, write_text
 
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".templan-", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    refuse_inputs(path, inputs, option)
+    write_text(path, text)
 
 
 _OPTION_FORMATS = {
@@ -452,19 +555,15 @@ def _check_options(label: str, kind: str, **given: Any) -> None:
 
 
 @cli.command()
-@click.argument(
-    "demos",
-    nargs=-1,
-    required=True,
-    type=click.Path(exists=True, dir_okay=False, allow_dash=True),
-)
+@click.argument("demos", nargs=-1, required=True, type=InputFile())
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(["auto", "text", "csv", "xes"]),
+    type=click.Choice(["auto", "text", "csv", "xes", "domain"]),
     default="auto",
     show_default=True,
-    help="Input format; auto: .csv/.tsv are CSV, .xes is XES, anything else text (.gz too).",
+    help="Input format; auto: .csv/.tsv are CSV, .xes is XES, .yaml/.yml a domain file (its "
+    "demonstrations), anything else text (.gz too).",
 )
 @compact_option
 @click.option("--case", metavar="NAME", help="CSV column (XES trace attribute) of the case id.")
@@ -539,34 +638,35 @@ def learn(
     partitions: int | None,
     as_json: bool,
 ) -> None:
-    """Learn a model from demos (text, CSV or XES); print its notation.
+    """Learn a model from demos (text, CSV, XES or a domain file); print its notation.
 
     DEMOS are text files (one demo a line, action names separated by
     spaces or commas, # comments), CSV event logs (one row per event; the
     columns default to pm4py's case:concept:name, concept:name and
-    time:timestamp) or XES event logs; - reads standard input. A case or
-    trace is one demo, its events ordered by timestamp, then file order.
+    time:timestamp), XES event logs, or domain files (their
+    demonstrations); - reads standard input. A case or trace is one demo,
+    its events ordered by timestamp, then file order. The name of a shipped
+    example (templan examples) stands for its file.
 
     With -o the model is also written as JSON (read back by every other
     command); nothing is written if anything fails.
 
     \b
     Examples:
-      templan learn templan/data/series1_demos.txt
+      templan learn series1
+      templan learn tea
       templan learn --compact thesis.txt
       templan learn log.csv --case case_id --activity activity -o model.json
       templan learn log.xes.gz --sanitize --lifecycle complete
-      templan learn --engine dask --scheduler tcp://10.0.0.5:8786 logs/*.csv
+      templan learn --engine dask --scheduler threads logs/*.csv
       templan learn demos.txt --floating auto --outliers 1
     """
-    from .readers import guess_format
-
     if demos.count("-") > 1:
         raise click.UsageError("standard input (-) can be read only once")
-    if output is not None and output != "-" and os.path.exists(output):
-        for path in demos:
-            if path != "-" and os.path.samefile(path, output):
-                raise click.UsageError(f"-o {output} would overwrite the demos it learns from")
+    if output is not None:
+        from ._io import refuse_inputs
+
+        refuse_inputs(output, demos, "-o")  # before the (long) learning, not after
     robust: dict[str, Any] = {}
     if floating is not None or outliers:
         if engine == "dask":
@@ -599,7 +699,7 @@ def learn(
         delimiter = "\t"
     inputs: list[tuple[str, str]] = []  # (path, format)
     for path in demos:
-        kind = guess_format(path) if fmt == "auto" else fmt
+        kind = _demo_format(path) if fmt == "auto" else fmt
         _check_options(
             "<stdin>" if path == "-" else path,
             kind,
@@ -636,11 +736,47 @@ def learn(
     _print_learned(model, output, as_json, compact)
 
 
+def _demo_format(path: str) -> str:
+    """The format ``--format auto`` reads `path` in: a domain for .yaml/.yml."""
+    from .readers import guess_format
+
+    if path.lower().endswith((".yaml", ".yml")):
+        return "domain"
+    return guess_format(path)
+
+
+def _domain_records(path: str) -> list[Any]:
+    """The demonstrations of a domain file, as records that know their lines."""
+    from .readers import DemoRecord
+
+    dom = _load_domain(path)
+    if not dom.demonstrations:
+        raise UserError(
+            f"{'<stdin>' if path == '-' else path}: the domain has no demonstrations to learn from"
+        )
+    marks = dom._marks
+    records = []
+    for number, demo in enumerate(dom.demonstrations, 1):
+        start = marks.get(("demonstration", number), (1, 1))[0]
+        lines = [marks.get(("demonstration", number, p), (start, 1))[0] for p in range(len(demo))]
+        records.append(DemoRecord(list(demo), start, lines))
+    return records
+
+
+def _iter_input(path: str, kind: str, progress: Any, options: dict[str, Any]) -> Iterator[Any]:
+    """The demo records of one input of ``learn``."""
+    from .readers import iter_demos
+
+    if kind == "domain":
+        return iter(_domain_records(path))
+    return iter_demos(path, format=kind, progress=progress, **options)
+
+
 def _file_size(path: str, kind: str) -> int | None:
     """Bytes a streaming read of `path` goes through (CSV: two passes), if known."""
     from .readers import is_regular_file
 
-    if path.endswith(".gz") or not is_regular_file(path):
+    if kind == "domain" or path.endswith(".gz") or not is_regular_file(path):
         return None
     return os.path.getsize(path) * (2 if kind == "csv" else 1)
 
@@ -654,7 +790,6 @@ def _learn_streaming(
     :func:`templan.readers.iter_demos`), never the whole log.
     """
     from .learn import learn as learn_model
-    from .readers import iter_demos
 
     sizes = [_file_size(path, kind) for path, kind in inputs]
     total = None if None in sizes else sum(s or 0 for s in sizes)
@@ -666,7 +801,7 @@ def _learn_streaming(
         def every_demo() -> Iterator[list[str]]:
             for path, kind in inputs:
                 current[0] = "<stdin>" if path == "-" else path
-                for record in iter_demos(path, format=kind, progress=progress, **options):
+                for record in _iter_input(path, kind, progress, options):
                     current[1] = record
                     current[2] += 1
                     yield record.demo
@@ -695,6 +830,17 @@ def _learn_robust(
 
     sources: list[DemoSource] = []
     for path, kind in inputs:
+        if kind == "domain":
+            records = _domain_records(path)
+            sources.append(
+                DemoSource(
+                    "<stdin>" if path == "-" else path,
+                    [r.demo for r in records],
+                    [r.line for r in records],
+                    [r.event_lines for r in records],
+                )
+            )
+            continue
         size = _file_size(path, "text")
         label = "<stdin>" if path == "-" else path
         with Progress(f"reading {label}", size, enabled=size is not None) as bar:
@@ -809,7 +955,7 @@ def show(model: str, compact: bool, as_json: bool) -> None:
     Examples:
       templan show model.json
       templan show '{<[a b c d] e f g> {h i j <k l>}}'
-      templan show domains/tea/domain.yaml
+      templan show tea
     """
     source = open_model(model, compact)
     tem = source.model
@@ -983,6 +1129,10 @@ def _check_log_files(
 
     if "-" in files:
         raise click.UsageError("log checking reads files, not standard input (-)")
+    if report_path is not None:
+        from ._io import refuse_inputs
+
+        refuse_inputs(report_path, [model, *files], "--report")  # before the long check
     for path in files:
         if not os.path.exists(path):
             raise UserError(f"{path}: no such file")
@@ -1005,7 +1155,7 @@ def _check_log_files(
         raise UserError(str(err)) from None
     text = json.dumps(report.to_dict(), indent=2, ensure_ascii=False) + "\n"
     if report_path is not None and report_path != "-":
-        _write_atomic(report_path, text)
+        _write_atomic(report_path, text, [model, *files], "--report")
     if as_json or report_path == "-":
         click.echo(text, nl=False)
     else:
@@ -1107,7 +1257,7 @@ def plans(model: str, limit: int | None, compact: bool, as_json: bool) -> None:
     if limit is not None:
         iterator = itertools.islice(iterator, limit)
         total = min(total, limit)
-    _print_plans(iterator, compact, as_json, total)
+    _print_plans(iterator, compact, as_json, total if total < 2**62 else None)
 
 
 @cli.command()
@@ -1127,21 +1277,14 @@ def count(model: str, compact: bool, as_json: bool) -> None:
     if as_json:
         emit_json({"count": n})
     else:
-        click.echo(str(n))
+        from ._numbers import decimal_text
+
+        click.echo(decimal_text(n))  # exact, past Python's 4,300-digit str() limit
 
 
 @cli.command()
 @model_argument
-@click.option(
-    "-n",
-    "--number",
-    type=click.IntRange(min=0),
-    default=1,
-    show_default=True,
-    metavar="N",
-    help="How many plans to draw.",
-)
-@click.option("--seed", type=int, default=None, help="Seed for a reproducible draw.")
+@draw_options
 @compact_option
 @json_option
 def sample(model: str, number: int, seed: int | None, compact: bool, as_json: bool) -> None:
@@ -1161,9 +1304,9 @@ def sample(model: str, number: int, seed: int | None, compact: bool, as_json: bo
     source = open_model(model, compact, tem_only=True)
     rng = random.Random(seed)
     tem = source.model
-    drawn = [tem.sample(rng) for _ in range(number)]
+    drawn = (tem.sample(rng) for _ in range(number))  # printed as drawn: | head stops it
     if as_json:
-        emit_json([list(p) for p in drawn])
+        _emit_json_array(list(p) for p in drawn)
     else:
         _echo_lines(plan_text(p, compact) for p in drawn)
 
@@ -1187,15 +1330,29 @@ def sample(model: str, number: int, seed: int | None, compact: bool, as_json: bo
 @click.option(
     "--limit", type=click.IntRange(min=0), help="With --interactive: stop after N questions."
 )
+@budget_options
 @compact_option
 @json_option
 def teach(
-    model: str, ask: bool, save: str | None, limit: int | None, compact: bool, as_json: bool
+    model: str,
+    ask: bool,
+    save: str | None,
+    limit: int | None,
+    max_states: int,
+    max_seconds: float,
+    compact: bool,
+    as_json: bool,
 ) -> None:
     """Print a smallest set of demos that teaches MODEL, or teach one interactively.
 
     One demo a line. One demo for a single s-group, else two, or three when
     needed; the output is a demo file: `templan learn` of it gives MODEL back.
+
+    For a domain file, every demo is valid in the domain (no precondition
+    broken), so `templan teach D | templan domain validate D -` passes; groups
+    that no valid demo can show (the preconditions fix their order) are
+    listed on stderr, and the demos teach the most specific model with the
+    same valid plans. --max-states/--max-seconds bound that search.
 
     With --interactive, MODEL is a demo file: the learner proposes plans and
     asks whether each is valid. Questions go to stderr, answers are read from
@@ -1206,12 +1363,15 @@ def teach(
     Examples:
       templan teach model.json
       templan teach '{[a b c] <d e f g> {h <j k> l}}' > demos.txt
+      templan teach domains/tea/domain.yaml
       templan teach --interactive demos.txt -o model.json
       printf 'y\\nn\\nq\\n' | templan teach --interactive demos.txt
     """
     if ask:
+        from ._io import refuse_inputs
         from .active import interactive
 
+        refuse_inputs(save, [model], "-o")
         result = interactive(
             model,
             input=_stream("stdin"),
@@ -1227,7 +1387,25 @@ def teach(
         return
     if save is not None or limit is not None:
         raise click.UsageError("--save and --limit go with --interactive")
-    source = open_model(model, compact, tem_only=True)
+    source = open_model(model, compact)
+    if source.domain is not None:
+        taught = source.domain.teaching_set(**_budget(max_states, max_seconds))
+        if as_json:
+            emit_json(
+                {
+                    "demos": [list(d) for d in taught],
+                    "model": taught.model.notation(compact=compact),
+                    "minimal": taught.minimal,
+                    "unshown": [{"group": u.group, "reason": u.reason} for u in taught.unshown],
+                }
+            )
+            return
+        for u in taught.unshown:
+            note(f"cannot be shown by valid demos: {u}")
+        if not taught.minimal:
+            note(f"{len(taught)} demos: fewer may exist (not proven minimal)")
+        _echo_lines(plan_text(d, compact) for d in taught)
+        return
     demos = source.model.teaching_set()
     if as_json:
         emit_json([list(d) for d in demos])
@@ -1242,56 +1420,126 @@ def teach(
     "-o",
     "--output",
     metavar="FILE",
-    help="Write the drawing there (the suffix picks the format: .svg, .dot, .mmd, .txt).",
+    help="Write the drawing there (the suffix picks the format: .svg, .png, .pdf, .dot, .mmd, "
+    ".txt).",
 )
 @click.option(
     "--format",
     "fmt",
-    type=click.Choice(["svg", "dot", "mermaid", "tree"]),
+    type=click.Choice(["svg", "png", "pdf", "dot", "mermaid", "tree"]),
     default=None,
     help="Output format (default: from the suffix of -o, else svg).",
 )
+@click.option(
+    "--width",
+    type=click.FloatRange(min=0),
+    default=960,
+    show_default=True,
+    metavar="PIXELS",
+    help="Fit the picture to this width: wider groups wrap onto lines. 0: one row, however wide.",
+)
+@click.option(
+    "--facts",
+    is_flag=True,
+    help="For a domain: under each action, the facts it needs (needs f), adds (+) and deletes (-).",
+)
+@click.option(
+    "--precedences/--no-precedences",
+    default=True,
+    show_default=True,
+    help="For a domain: draw its after: precedences as arrows.",
+)
+@click.option(
+    "--scale",
+    type=click.FloatRange(min=0, min_open=True),
+    default=2.0,
+    show_default=True,
+    help="PNG only: pixels per picture pixel.",
+)
 @compact_option
 @json_option
-def draw(model: str, output: str | None, fmt: str | None, compact: bool, as_json: bool) -> None:
-    """Draw MODEL as an SVG picture (or Graphviz DOT, Mermaid, a text tree).
+def draw(
+    model: str,
+    output: str | None,
+    fmt: str | None,
+    width: float,
+    facts: bool,
+    precedences: bool,
+    scale: float,
+    compact: bool,
+    as_json: bool,
+) -> None:
+    """Draw MODEL as an SVG picture (or PNG, PDF, Graphviz DOT, Mermaid, a text tree).
 
-    Groups are coloured by kind (s, r, u) with a legend; for a domain file,
-    its precedences are drawn as arrows. Without -o the drawing goes to stdout.
+    Groups are coloured by kind (s, r, u) with a legend; groups too wide for
+    --width wrap onto lines read like text. For a domain file, its
+    precedences are drawn as arrows, and --facts lists the facts each action
+    needs and adds. Without -o the drawing goes to stdout. PNG and PDF need
+    pip install "templan[render]".
 
     \b
     Examples:
       templan draw model.json -o model.svg
-      templan draw domains/tea/domain.yaml -o tea.svg
+      templan draw tea --facts -o tea.png
+      templan draw robot_kitting --width 600 -o kitting.pdf
       templan draw '{<[a b c d] e f g> {h i j <k l>}}' --format mermaid
     """
+    from ._io import refuse_inputs
+    from .draw import BINARY_FORMATS
     from .draw import draw as draw_model
+
+    refuse_inputs(output, [model], "-o")
 
     source = open_model(model, compact)
     target = source.domain if source.domain is not None else source.model
     chosen = fmt or _format_from_suffix(output) or "svg"
+    options: dict[str, Any] = {}
+    picture = chosen in ("svg", "png", "pdf")
+    if facts and not picture:
+        raise click.UsageError(f"--facts goes with svg, png or pdf, not {chosen}")
+    if facts and source.domain is None:
+        raise UserError(f"{model}: --facts needs a domain file (a model has no facts)")
+    if picture:
+        options = {"width": width or None, "show_facts": facts, "show_precedences": precedences}
+        if chosen == "png":
+            options["scale"] = scale
+    binary = chosen in BINARY_FORMATS
+    if binary and output is None and (as_json or _stream("stdout").isatty()):
+        raise click.UsageError(f"{chosen.upper()} is binary: write it to a file with -o FILE")
     try:
-        text = draw_model(target, None, format=chosen) or ""
-    except ValueError as err:
+        data = draw_model(target, None, format=chosen, **options)
+    except (ValueError, ImportError) as err:
         raise UserError(str(err)) from None
     if output is not None:
-        _write_atomic(output, text)
+        if isinstance(data, bytes):
+            from ._io import write_bytes
+
+            write_bytes(output, data)  # inputs refused above
+        else:
+            _write_atomic(output, data or "", [model], "-o")
     if as_json:
-        emit_json({"format": chosen, "path": output, "drawing": None if output else text})
+        drawing = None if output or isinstance(data, bytes) else data
+        emit_json({"format": chosen, "path": output, "drawing": drawing})
     elif output is None:
-        click.echo(text, nl=False)
+        if isinstance(data, bytes):
+            stdout = _stream("stdout")
+            stdout.flush()
+            stdout.buffer.write(data)
+            stdout.buffer.flush()
+        else:
+            click.echo(data, nl=False)
 
 
 def _format_from_suffix(path: str | None) -> str | None:
     if path is None:
         return None
     suffix = os.path.splitext(path)[1].lower()
-    formats = {".svg": "svg", ".dot": "dot", ".gv": "dot", ".mmd": "mermaid"}
-    formats.update({".mermaid": "mermaid", ".txt": "tree"})
+    formats = {".svg": "svg", ".png": "png", ".pdf": "pdf", ".dot": "dot", ".gv": "dot"}
+    formats.update({".mmd": "mermaid", ".mermaid": "mermaid", ".txt": "tree"})
     if suffix not in formats:
         raise UserError(
             f"{path}: cannot tell the format from the suffix {suffix or '(none)'!r} "
-            "(use .svg, .dot, .gv, .mmd, .mermaid or .txt, or --format)"
+            "(use .svg, .png, .pdf, .dot, .gv, .mmd, .mermaid or .txt, or --format)"
         )
     return formats[suffix]
 
@@ -1308,7 +1556,7 @@ def explain(model: str, compact: bool, as_json: bool) -> None:
     \b
     Examples:
       templan explain model.json
-      templan explain domains/tea/domain.yaml
+      templan explain tea
     """
     from .explain import explain as explain_model
 
@@ -1333,6 +1581,9 @@ def diff(ctx: click.Context, before: str, after: str, compact: bool, as_json: bo
     """Show the groups that appear, disappear or change kind from model A to model B.
 
     Exit code 0 when the models are equal (same plans), 1 when they differ.
+    With --json, "added", "removed" and "changed" list each group's change
+    ("added", "removed", "kind" or "order"), its actions, its kind and
+    notation in A ("before") and in B ("after"), and the line of text.
 
     \b
     Examples:
@@ -1341,16 +1592,19 @@ def diff(ctx: click.Context, before: str, after: str, compact: bool, as_json: bo
     """
     from .explain import diff as diff_models
 
-    a = open_model(before, compact, tem_only=True).model
-    b = open_model(after, compact, tem_only=True).model
-    result = diff_models(a, b)
+    sources = [open_model(before, compact), open_model(after, compact)]
+    domains = [s.label for s in sources if s.domain is not None]
+    if domains:  # one note, however many of A and B are domains
+        what = f"{domains[0]} is a domain" if len(domains) == 1 else "both are domains"
+        note(f"{what}: comparing task models only (preconditions are not compared)")
+    result = diff_models(sources[0].model, sources[1].model)
     if as_json:
         emit_json(
             {
                 "equal": not result,
-                "removed": [str(x) for x in result.removed],
-                "added": [str(x) for x in result.added],
-                "changed": [str(x) for x in result.changed],
+                "removed": [_change_json(x, compact) for x in result.removed],
+                "added": [_change_json(x, compact) for x in result.added],
+                "changed": [_change_json(x, compact) for x in result.changed],
                 "text": str(result),
             }
         )
@@ -1358,6 +1612,23 @@ def diff(ctx: click.Context, before: str, after: str, compact: bool, as_json: bo
         click.echo(str(result).rstrip("\n"))
     if result:
         ctx.exit(EXIT_NO)
+
+
+def _change_json(change: Any, compact: bool) -> dict[str, Any]:
+    """A :class:`templan.explain.GroupChange` as JSON: what changed, the group on each side."""
+
+    def side(node: Any) -> dict[str, Any] | None:
+        if node is None:
+            return None
+        return {"kind": node.kind, "notation": node.notation(compact=compact)}
+
+    return {
+        "change": change.change,
+        "actions": list(change.actions),
+        "before": side(change.before),
+        "after": side(change.after),
+        "message": str(change),
+    }
 
 
 # -- the Chapter 5 experiment ----------------------------------------------------------------------
@@ -1410,8 +1681,10 @@ def experiment(
       templan experiment --runs 100 --seed 1 --protocol uniform
       templan experiment --target demos.txt --plot hist.png --json
     """
+    from ._io import refuse_inputs
     from .experiment import command
 
+    refuse_inputs(plot, [target_file], "--plot")
     try:
         text = command(
             target_file=target_file,
@@ -1429,16 +1702,21 @@ def experiment(
 # -- the teaching studio --------------------------------------------------------------------------
 @cli.command()
 @click.argument(
-    "source",
-    required=False,
-    metavar="[DOMAIN.yaml | DEMOS]",
-    type=click.Path(exists=True, dir_okay=False),
+    "source", required=False, metavar="[DOMAIN.yaml | DEMOS]", type=InputFile(allow_dash=False)
 )
 @click.option(
     "--host",
     default="127.0.0.1",
     show_default=True,
     help="Interface to listen on. Anything but loopback lets other machines in (no login).",
+)
+@click.option(
+    "--allow-host",
+    "allow_hosts",
+    multiple=True,
+    metavar="NAME",
+    help="Also answer requests for this host name (repeatable); loopback names, the "
+    "--host address and the address reached are always allowed.",
 )
 @click.option(
     "--port",
@@ -1448,29 +1726,60 @@ def experiment(
     help="TCP port; 0 picks a free one.",
 )
 @click.option("--open", "open_browser", is_flag=True, help="Also open the page in a web browser.")
+@click.option(
+    "--save",
+    "save",
+    metavar="FILE",
+    type=click.Path(dir_okay=False),
+    help="Session file: read back on start, rewritten after every change "
+    "[default: SOURCE's name with .studio.json, next to it].",
+)
+@click.option("--no-save", is_flag=True, help="Write no session file (the work is lost on exit).")
 @json_option
-def studio(source: str | None, host: str, port: int, open_browser: bool, as_json: bool) -> None:
+def studio(
+    source: str | None,
+    host: str,
+    allow_hosts: tuple[str, ...],
+    port: int,
+    open_browser: bool,
+    save: str | None,
+    no_save: bool,
+    as_json: bool,
+) -> None:
     """Teach a task in a web page: record demos, watch the model, check plans.
 
     Starts a local web server, prints its URL and serves until Ctrl+C. It
     listens on this machine only unless --host says otherwise. SOURCE is a
     domain file (.yaml, .yml) or a demos file (text, CSV or XES), read once
-    and never written; without it, the page asks for the action names.
+    and never written, or a shipped example's name (templan examples);
+    without it, the page asks for the action names.
+    The session (demos and answers) is saved after every change to a file
+    next to SOURCE (domain.yaml: domain.studio.json) or to --save FILE,
+    and read back when the studio starts again.
     With --json the URL is printed as a JSON object. Needs the studio extra:
     pip install "templan[studio]".
 
     \b
     Examples:
-      templan studio domains/tea/domain.yaml
+      templan studio tea
       templan studio demos.txt --port 0 --open
-      templan studio
+      templan studio --save kitchen.studio.json
     """
-    from .studio import require_extra, serve
+    from .studio import default_path, host_names, require_extra, serve
 
     try:
         require_extra()
     except ImportError as err:
         raise UserError(str(err)) from None
+    try:
+        host_names(host, allow_hosts)
+    except ValueError as err:
+        raise click.BadParameter(str(err), param_hint="'--allow-host'") from None
+    if save is not None and no_save:
+        raise click.UsageError("give --save FILE or --no-save, not both")
+    session: str | None = save
+    if save is None and not no_save and source is not None:
+        session = str(default_path(source))
 
     def echo(line: str) -> None:
         if as_json and "http://" in line:
@@ -1484,9 +1793,66 @@ def studio(source: str | None, host: str, port: int, open_browser: bool, as_json
         host=host,
         port=port,
         open_browser=open_browser,
+        save=session,
+        allow_hosts=allow_hosts,
         echo=echo,
         warn=lambda line: click.echo(line, err=True),
     )
+
+
+# -- examples -------------------------------------------------------------------------------------
+@cli.command("examples")
+@click.argument("names", nargs=-1, metavar="[NAME]...")
+@click.option(
+    "--copy",
+    "directory",
+    metavar="DIR",
+    type=click.Path(file_okay=False),
+    help="Copy the examples (all, or those named) into DIR, to read and edit them.",
+)
+@click.option("--force", is_flag=True, help="With --copy: overwrite files that exist.")
+@json_option
+def examples_command(
+    names: tuple[str, ...], directory: str | None, force: bool, as_json: bool
+) -> None:
+    """List the example domains and demo files shipped with templan, or copy them out.
+
+    Every command takes an example's name where it reads a file: a domain's
+    name as DOMAIN or MODEL, any example's as DEMOS (a file or folder of
+    that name in the current directory wins). With --copy, a domain becomes
+    DIR/NAME/domain.yaml (and its README), a demo file DIR/NAME_demos.txt;
+    the files written are printed, one a line.
+
+    \b
+    Examples:
+      templan examples
+      templan examples tea --json
+      templan examples --copy my-examples
+      templan domain count tea
+      templan learn series1
+    """
+    from .examples import copy_examples, example_path, list_examples
+
+    for name in names:
+        example_path(name)  # an unknown name is an error, before anything is written
+    if directory is not None:
+        written = copy_examples(directory, names or None, overwrite=force)
+        if as_json:
+            emit_json([str(p) for p in written])
+        else:
+            _echo_lines(str(p) for p in written)
+        return
+    chosen = [e for e in list_examples() if not names or e.name in names]
+    if as_json:
+        emit_json(
+            [
+                {"name": e.name, "kind": e.kind, "path": str(e.path), "description": e.description}
+                for e in chosen
+            ]
+        )
+        return
+    width = max(len(e.name) for e in chosen)
+    _echo_lines(f"{e.name:<{width}}  {e.kind:<6}  {e.description}" for e in chosen)
 
 
 # -- domain ---------------------------------------------------------------------------------------
@@ -1499,10 +1865,10 @@ def domain() -> None:
 
     \b
     Examples:
-      templan domain lint domains/tea/domain.yaml
-      templan domain count domains/tea/domain.yaml
-      templan domain next domains/tea/domain.yaml boil_water
-      templan domain validate domains/tea/domain.yaml - < plans.txt
+      templan domain lint tea
+      templan domain count tea
+      templan domain next tea fill_kettle
+      templan domain validate tea - < plans.txt
     """
 
 
@@ -1550,9 +1916,15 @@ def domain_validate(
 @domain.command("plans")
 @domain_argument
 @limit_option
+@budget_options
 @json_option
-def domain_plans(domain_file: str, limit: int | None, as_json: bool) -> None:
+def domain_plans(
+    domain_file: str, limit: int | None, max_states: int, max_seconds: float, as_json: bool
+) -> None:
     """Print every plan valid in DOMAIN, one a line, each once.
+
+    Plans stream as they are found (depth first, in canonical order); the
+    budget bounds the search for the whole listing.
 
     \b
     Examples:
@@ -1560,33 +1932,135 @@ def domain_plans(domain_file: str, limit: int | None, as_json: bool) -> None:
       templan domain plans --json domain.yaml
     """
     dom = _load_domain(domain_file)
-    _print_plans(dom.plans(limit=limit), False, as_json, limit)
+    _print_plans(dom.plans(limit=limit, **_budget(max_states, max_seconds)), False, as_json, limit)
 
 
 @domain.command("count")
-@domain_argument
+@click.argument("domain_files", nargs=-1, required=True, metavar="DOMAIN...")
+@budget_options
 @json_option
-def domain_count(domain_file: str, as_json: bool) -> None:
+def domain_count(
+    domain_files: tuple[str, ...], max_states: int, max_seconds: float, as_json: bool
+) -> None:
     """Print the number of plans valid in DOMAIN (exact).
+
+    With several files, one line each: FILE: COUNT.  When the budget runs
+    out, the error says how far the count got and gives a proven lower
+    bound (exit code 2).
 
     \b
     Examples:
-      templan domain count domain.yaml
+      templan domain count domains/tea/domain.yaml
+      templan domain count domains/*/domain.yaml
+      templan domain count --max-seconds 5 domains/robot_kitting/domain.yaml
+    """
+    results = []
+    for path in domain_files:
+        dom = _load_domain(path)
+        try:
+            with Busy(f"counting the plans of {path}"):
+                n = dom.count(**_budget(max_states, max_seconds))
+        except BudgetExceededError as err:
+            hint = _budget_hint(err)
+            raise UserError(f"{path}: {err.with_hint(hint)}") from None
+        results.append((path, n))
+    from ._numbers import decimal_text
+
+    if as_json:
+        if len(results) == 1:
+            emit_json({"count": results[0][1]})
+        else:
+            emit_json([{"path": path, "count": n} for path, n in results])
+    elif len(results) == 1:
+        click.echo(decimal_text(results[0][1]))  # exact, past Python's 4,300-digit str() limit
+    else:
+        _echo_lines(f"{path}: {decimal_text(n)}" for path, n in results)
+
+
+@domain.command("sample")
+@domain_argument
+@draw_options
+@budget_options
+@json_option
+def domain_sample(
+    domain_file: str,
+    number: int,
+    seed: int | None,
+    max_states: int,
+    max_seconds: float,
+    as_json: bool,
+) -> None:
+    """Draw N plans valid in DOMAIN, uniformly at random, one a line.
+
+    Every valid plan is equally likely; draws are independent, so a plan
+    may come more than once.  Plans stream as they are drawn (the first
+    line comes at once, and `| head` stops the draw).
+
+    \b
+    Examples:
+      templan domain sample domains/tea/domain.yaml
+      templan domain sample domains/tea/domain.yaml -n 5 --seed 42
+    """
+    import random
+
+    dom = _load_domain(domain_file)
+    rng = random.Random(seed)
+    budget = _budget(max_states, max_seconds)
+    drawn = (dom.sample(rng, **budget) for _ in range(number))
+    if as_json:
+        _emit_json_array(list(p) for p in drawn)
+    else:
+        _echo_lines(" ".join(p) for p in drawn)
+
+
+@domain.command("best")
+@domain_argument
+@click.option(
+    "-k",
+    "number",
+    type=click.IntRange(min=0),
+    default=1,
+    show_default=True,
+    metavar="K",
+    help="How many plans: the K cheapest.",
+)
+@budget_options
+@json_option
+def domain_best(
+    domain_file: str, number: int, max_states: int, max_seconds: float, as_json: bool
+) -> None:
+    """Print the K cheapest plans valid in DOMAIN, cheapest first: COST, a tab, the plan.
+
+    A plan costs its actions' `cost:`, the travel between their `location:`s
+    (`distances:`, from `start:`), and `transitions:` between actions that
+    directly follow each other. Exact; plans of equal cost in canonical order.
+
+    \b
+    Examples:
+      templan domain best domains/warehouse_picking/domain.yaml
+      templan domain best domains/warehouse_picking/domain.yaml -k 5 --json
     """
     dom = _load_domain(domain_file)
-    with Busy(f"counting the plans of {domain_file}"):
-        n = dom.count()
+    found = dom.best_plans(number, **_budget(max_states, max_seconds))
     if as_json:
-        emit_json({"count": n})
+        emit_json([{"cost": cost, "plan": list(plan)} for cost, plan in found])
     else:
-        click.echo(str(n))
+        from ._numbers import decimal_text
+
+        def shown(cost: float) -> str:
+            return decimal_text(cost) if isinstance(cost, int) else repr(cost)
+
+        _echo_lines(f"{shown(cost)}\t{' '.join(plan)}" for cost, plan in found)
 
 
 @domain.command("next")
 @domain_argument
 @click.argument("prefix", nargs=-1)
+@budget_options
 @json_option
-def domain_next(domain_file: str, prefix: tuple[str, ...], as_json: bool) -> None:
+def domain_next(
+    domain_file: str, prefix: tuple[str, ...], max_states: int, max_seconds: float, as_json: bool
+) -> None:
     """Print the actions that may come next in DOMAIN after PREFIX.
 
     Never an action that leads to a dead end: after each one printed, the
@@ -1598,7 +2072,7 @@ def domain_next(domain_file: str, prefix: tuple[str, ...], as_json: bool) -> Non
       templan domain next domain.yaml pickup_cup
     """
     dom = _load_domain(domain_file)
-    planner = _walk(dom.planner(), plan_words(prefix))
+    planner = _walk(dom.planner(**_budget(max_states, max_seconds)), plan_words(prefix))
     _print_next(planner, as_json)
 
 
@@ -1637,7 +2111,7 @@ def domain_lint(ctx: click.Context, domain_files: tuple[str, ...], as_json: bool
 
     \b
     Examples:
-      templan domain lint domains/*/domain.yaml
+      templan domain lint tea pcr_setup robot_kitting
       templan domain lint --json domain.yaml
     """
     from .errors import DomainError

@@ -205,11 +205,25 @@ def test_tester_is_order_independent(tester_demos: list[list[str]]) -> None:
         assert learn(perm) == forward
 
 
-def test_package_copy_of_tester_matches_shared(tester_demos: list[list[str]]) -> None:
-    from importlib.resources import files
+#: sha256 of shared/data/tester_demos.txt, the thesis author's file, so that the
+#: package's copy is checked even where ../shared is absent.
+TESTER_SHA256 = "c79efe2fe50a56973610a9f95e023426572493a1e3706f01c89ed1d6067127bf"
 
-    shipped = files("templan").joinpath("data/tester_demos.txt").read_text()
-    assert [line.split() for line in shipped.splitlines() if line.strip()] == tester_demos
+
+def test_package_copy_of_tester_matches_shared(tester_demos: list[list[str]]) -> None:
+    import hashlib
+    import os
+    from importlib.resources import files
+    from pathlib import Path
+
+    shipped = files("templan").joinpath("data/tester_demos.txt").read_bytes()
+    text = shipped.decode()
+    assert [line.split() for line in text.splitlines() if line.strip()] == tester_demos
+    assert hashlib.sha256(shipped).hexdigest() == TESTER_SHA256
+    shared = Path(os.environ.get("TEMPLAN_SHARED", Path(__file__).parents[2] / "shared"))
+    original = shared / "data" / "tester_demos.txt"
+    if original.exists():  # beside the repository on the project's machines: the same bytes
+        assert original.read_bytes() == shipped
 
 
 # -- all small models ------------------------------------------------------------------
@@ -253,18 +267,18 @@ def test_not_iterable() -> None:
 @pytest.mark.parametrize(
     ("demos", "pattern"),
     [
-        ([[]], "demo 0: empty demo"),
-        ([["a", "b", "a"]], r"demo 0, position 2: repeated action \(first at position 0\) 'a'"),
-        ([["a", ""]], "demo 0, position 1: bad action name"),
+        ([[]], "demo 1: empty demo"),
+        ([["a", "b", "a"]], r"demo 1, position 2: repeated action \(first at position 0\) 'a'"),
+        ([["a", ""]], "demo 1, position 1: bad action name"),
         ([["a", "b c"]], "position 1: bad action name"),
         ([["a", "<b>"]], "position 1: bad action name"),
         ([["a", "b,"]], "position 1: bad action name"),
         ([["a", 3]], "position 1: action names must be strings, not int"),
-        ([["a", "b"], ["a", "c"]], "demo 1, position 1: unknown action 'c'"),
-        ([["a", "b"], ["a", "b", "b"]], "demo 1, position 2: repeated action"),
-        ([["a", "b", "c"], ["a", "c"]], r"demo 1: missing action 'b' \(the demo has 2 of 3"),
-        ([["a", "b"], []], "demo 1: empty demo"),
-        ([["a", "b"], ["a", None]], "demo 1, position 1: action names must be strings"),
+        ([["a", "b"], ["a", "c"]], "demo 2, position 1: unknown action 'c'"),
+        ([["a", "b"], ["a", "b", "b"]], "demo 2, position 2: repeated action"),
+        ([["a", "b", "c"], ["a", "c"]], r"demo 2: missing action 'b' \(the demo has 2 of 3"),
+        ([["a", "b"], []], "demo 2: empty demo"),
+        ([["a", "b"], ["a", None]], "demo 2, position 1: action names must be strings"),
         ([["grasp", "lift"], ["grsp", "lift"]], "did you mean 'grasp'"),
     ],
 )

@@ -20,40 +20,88 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import IO, Any
 
-from ..errors import DomainError, InconsistentDomainError, NotationError, close_matches
+from ..errors import (
+    DomainError,
+    InconsistentDomainError,
+    NotationError,
+    close_matches,
+    short_repr,
+    shorten,
+)
 from .core import Action, Domain
+from .costs import Costs
 
 __all__ = ["load_domain"]
 
-TOP_KEYS = ("name", "description", "initial", "goal", "actions", "demonstrations", "model")
-ACTION_KEYS = ("description", "requires", "adds", "deletes", "after")
-_BAD_NAME = re.compile(r"[\s<>{}\[\],]")
-_BAD_FACT = re.compile(r"\s")
+TOP_KEYS = (
+    "name",
+    "description",
+    "initial",
+    "goal",
+    "actions",
+    "demonstrations",
+    "model",
+    "distances",
+    "start",
+    "transitions",
+)
+ACTION_KEYS = ("description", "requires", "adds", "deletes", "after", "cost", "location")
+_BAD_NAME = re.compile("^#|[\\s<>{}\\[\\],\ud800-\udfff]")
+_BAD_FACT = re.compile("[\\s\ud800-\udfff]")
+_SEPARATED = re.compile(r"[\s,]+")
 _TEXT_NAME = "<string>"
-_SAFE_TAGS = {"str", "int", "float", "bool", "null", "map", "seq", "timestamp"}
+_q = short_repr  # a name quoted for a message, shortened when long
 
 
 class _V:
-    """A value with its place in the source: a composed YAML node or a dict item."""
+    """A value with its place in the source: a composed YAML node or a dict item.
 
-    __slots__ = ("column", "key", "kind", "line", "raw", "style", "value")
+    The key path (``actions.pour.after[0]``, for messages without lines) is
+    kept as a link to the parent and one segment, and spelled out only when
+    a message needs it: building every path eagerly costs O(depth^2) on
+    deeply nested input.
+    """
+
+    __slots__ = ("column", "kind", "line", "parent", "raw", "segment", "style", "value")
 
     def __init__(
         self,
         kind: str,
         value: Any,
-        key: str,
+        parent: _V | None = None,
+        segment: str | int = "",
         line: int | None = None,
         column: int | None = None,
         raw: str | None = None,
     ):
         self.kind = kind  # "map" | "seq" | "scalar"
         self.value = value  # list of (key _V, value _V) | list of _V | python scalar
-        self.key = key  # dotted key path, for messages without lines
+        self.parent = parent
+        self.segment = segment  # a key name, or an int: the index in a list
         self.line = line  # 1-based
         self.column = column
         self.raw = raw  # YAML source text of a plain or quoted scalar
         self.style: str | None = None  # YAML scalar style: None (plain), '"', "'", '|', '>'
+
+    @property
+    def key(self) -> str:
+        """The dotted key path of this value (shortened when deep or long)."""
+        segments: list[str | int] = []
+        v: _V | None = self
+        while v is not None and v.parent is not None:
+            segments.append(v.segment)
+            v = v.parent
+        segments.reverse()
+        if len(segments) > _PATH_SHOWN:
+            head = segments[: _PATH_SHOWN // 2]
+            tail = segments[-(_PATH_SHOWN // 2) :]
+            hidden = len(segments) - len(head) - len(tail)
+            return _join_path(head) + f"...({hidden} levels)..." + _join_path(tail, True)
+        return _join_path(segments)
+
+    def moved(self, line: int | None, column: int | None) -> _V:
+        """An empty value at the same key path, at another place in the file."""
+        return _V("scalar", None, self.parent, self.segment, line, column)
 
     def what(self) -> str:
         """The kind of value, in words, for "found a ..." messages."""
@@ -71,6 +119,21 @@ class _V:
         if isinstance(v, str):
             return "a string"
         return f"a {type(v).__name__}"
+
+
+#: Key path segments shown in a message (the first and last halves of a deeper path).
+_PATH_SHOWN = 12
+
+
+def _join_path(segments: list[str | int], inner: bool = False) -> str:
+    out = []
+    for s in segments:
+        if isinstance(s, int):
+            out.append(f"[{s}]")
+        else:
+            name = shorten(s, 40)
+            out.append(f".{name}" if (out or inner) else name)
+    return "".join(out)
 
 
 class _Problems:
@@ -114,11 +177,167 @@ def _single(reason: str, **where: Any) -> DomainError:
 
 
 # -- YAML -> _V ---------------------------------------------------------------
+_STD = "tag:yaml.org,2002:"
+_SCALAR_TAGS = frozenset(_STD + t for t in ("str", "int", "float", "bool", "null", "timestamp"))
+_NULLS = ("", "~", "null", "Null", "NULL")
+#: Deepest nesting of lists and mappings read from YAML.  A domain needs 4
+#: (actions, an action, after, a name); PyYAML's scanner is quadratic in the
+#: depth of flow collections, so deeper input is refused early.
+_MAX_DEPTH = 100
+
+
 def _compose(text: str, path: str) -> _V | None:
+    """YAML text -> _V tree, straight from the parser's events.
+
+    PyYAML's composer recurses on nesting (a ``RecursionError`` at ~500
+    levels) and expands aliases into a graph that may be cyclic (``x: &a
+    [*a]``) or exponentially large (billion laughs).  Domain files have no
+    use for anchors and aliases, so they are refused with their place, and
+    the tree is built from the event stream with an explicit stack, O(size
+    of the text).  Nesting deeper than :data:`_MAX_DEPTH` is refused.
+    """
     import yaml
+    from yaml.events import (
+        AliasEvent,
+        CollectionEndEvent,
+        DocumentStartEvent,
+        MappingStartEvent,
+        ScalarEvent,
+        SequenceStartEvent,
+        StreamEndEvent,
+    )
+
+    loader: Any = None
+    problems = _Problems(path)
+    top: _V | None = None
+    # One frame per open collection: [value, pending key (or _BAD_KEY), tag refused].
+    stack: list[list[Any]] = []
+    documents = 0
+    first_document: Any = None
+
+    def attach(child: _V) -> None:
+        nonlocal top
+        if not stack:
+            top = child
+            return
+        frame = stack[-1]
+        parent = frame[0]
+        if parent.kind == "seq":
+            parent.value.append(child)
+        elif frame[1] is None:  # a key
+            if child.kind != "scalar":
+                problems.add(child, "keys must be plain names, not lists or mappings")
+                frame[1] = _BAD_KEY
+            else:
+                frame[1] = child
+        else:
+            key = frame[1]
+            frame[1] = None
+            if key is not _BAD_KEY:
+                parent.value.append((key, child))
 
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        loader = yaml.SafeLoader(text)  # checks the characters at once
+        resolve = loader.resolve
+        constructors = loader.yaml_constructors
+        while True:
+            event = loader.get_event()
+            if isinstance(event, StreamEndEvent):
+                break
+            if isinstance(event, DocumentStartEvent):
+                documents += 1
+                if documents == 1:
+                    first_document = event
+                else:
+                    raise yaml.composer.ComposerError(
+                        "expected a single document in the stream",
+                        first_document.start_mark,
+                        "but found another document",
+                        event.start_mark,
+                    )
+                continue
+            if isinstance(event, CollectionEndEvent):
+                v, _pending, refused = stack.pop()
+                attach(v.moved(v.line, v.column) if refused else v)
+                continue
+            if not isinstance(
+                event, (ScalarEvent, SequenceStartEvent, MappingStartEvent, AliasEvent)
+            ):
+                continue  # stream start, document end
+            # A node: where it goes.
+            parent: _V | None = None
+            segment: str | int = ""
+            if stack:
+                frame = stack[-1]
+                parent = frame[0]
+                if parent.kind == "seq":
+                    segment = len(parent.value)
+                elif frame[1] is None:  # this node is a key
+                    segment = event.value if isinstance(event, ScalarEvent) else "?"
+                elif frame[1] is not _BAD_KEY:
+                    segment = frame[1].segment
+            mark = event.start_mark
+            line, column = mark.line + 1, mark.column + 1
+            anchor = event.anchor
+            if isinstance(event, AliasEvent):
+                v = _V("scalar", None, parent, segment, line, column)
+                problems.add(
+                    v,
+                    f"YAML alias *{shorten(anchor or '', 40)} is not allowed in a domain file "
+                    "(anchors and aliases are refused: write the value out)",
+                )
+                attach(v)
+                continue
+            if anchor is not None:
+                problems.add(
+                    _V("scalar", None, parent, segment, line, column),
+                    f"YAML anchor &{shorten(anchor, 40)} is not allowed in a domain file "
+                    "(anchors and aliases are refused: write the value out)",
+                )
+            tag = event.tag
+            explicit = tag is not None and tag != "!"
+            if isinstance(event, ScalarEvent):
+                if not explicit:
+                    tag = resolve(yaml.ScalarNode, event.value, event.implicit)
+                v = _V("scalar", None, parent, segment, line, column, raw=event.value)
+                v.style = event.style
+                if tag not in _SCALAR_TAGS:
+                    problems.add(v, _tag_problem(tag, "a scalar"))
+                    attach(v.moved(line, column))
+                    continue
+                node = yaml.ScalarNode(
+                    tag, event.value, event.start_mark, event.end_mark, style=event.style
+                )
+                try:
+                    v.value = constructors[tag](loader, node)
+                except Exception:  # ValueError, KeyError, ... from PyYAML's constructors
+                    if explicit:
+                        problems.add(
+                            v,
+                            f"{shorten(event.value, 40)!r} is not a valid YAML "
+                            f"!!{tag[len(_STD) :]}",
+                        )
+                        attach(v.moved(line, column))
+                        continue
+                    v.value = event.value  # looks like a date or a number, is not: text
+                if tag == _STD + "null" and event.value in _NULLS:
+                    v.raw = None
+                attach(v)
+                continue
+            kind = "seq" if isinstance(event, SequenceStartEvent) else "map"
+            v = _V(kind, [], parent, segment, line, column)
+            refused = False
+            if explicit and tag != _STD + kind:
+                problems.add(v, _tag_problem(tag, "a list" if kind == "seq" else "a mapping"))
+                refused = True
+            if len(stack) >= _MAX_DEPTH:
+                raise _single(
+                    f"YAML nested deeper than {_MAX_DEPTH} levels (a domain file needs 4)",
+                    path=path,
+                    line=line,
+                    column=column,
+                )
+            stack.append([v, None, refused])
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         reason = "YAML syntax error: " + (err.problem or "cannot parse").removeprefix("but ")
@@ -133,96 +352,110 @@ def _compose(text: str, path: str) -> _V | None:
             line=mark.line + 1 if mark is not None else None,
             column=mark.column + 1 if mark is not None else None,
         ) from None
-    except yaml.YAMLError as err:  # pragma: no cover - reader errors without marks
-        raise _single(f"YAML error: {err}", path=path) from None
-    if node is None:
-        return None
-    return _convert(node, path)
-
-
-def _convert(root: Any, path: str) -> _V:
-    """Composed YAML nodes -> _V tree, iteratively (no recursion on nesting)."""
-    import yaml
-
-    constructor = yaml.constructor.SafeConstructor()
-    problems = _Problems(path)
-    std = "tag:yaml.org,2002:"
-
-    def make(node: Any, key: str) -> _V:
-        line, column = node.start_mark.line + 1, node.start_mark.column + 1
-        tag = node.tag
-        if isinstance(node, yaml.MappingNode):
-            v = _V("map", [], key, line, column)
-        elif isinstance(node, yaml.SequenceNode):
-            v = _V("seq", [], key, line, column)
-        else:
-            v = _V("scalar", None, key, line, column, raw=node.value)
-            v.style = node.style
-        if not tag.startswith(std) or tag[len(std) :] not in _SAFE_TAGS:
-            problems.add(v, f"YAML tag {tag!r} is not allowed in a domain file")
-            return _V("scalar", None, key, line, column)
-        if v.kind != "scalar":
-            return v
-        try:
-            v.value = constructor.construct_object(node)
-        except yaml.YAMLError:
-            v.value = node.value
-        if tag == std + "null" and node.value in ("", "~", "null", "Null", "NULL"):
-            v.raw = None
-        return v
-
-    top = make(root, "")
-    stack = [(root, top)]
-    while stack:
-        node, v = stack.pop()
-        if v.kind == "map":
-            for knode, vnode in node.value:
-                if not isinstance(knode, yaml.ScalarNode):
-                    bad = make(knode, v.key)
-                    problems.add(bad, "keys must be plain names, not lists or mappings")
-                    continue
-                name = knode.value
-                sub = f"{v.key}.{name}" if v.key else name
-                kv = make(knode, sub)
-                vv = make(vnode, sub)
-                v.value.append((kv, vv))
-                stack.append((vnode, vv))
-        elif v.kind == "seq":
-            for i, item in enumerate(node.value):
-                iv = make(item, f"{v.key}[{i}]")
-                v.value.append(iv)
-                stack.append((item, iv))
+    except yaml.reader.ReaderError as err:  # a character YAML does not allow
+        line = text.count("\n", 0, err.position) + 1
+        column = err.position - (text.rfind("\n", 0, err.position) + 1) + 1
+        code = err.character if isinstance(err.character, int) else -1
+        raise _single(
+            f"the character U+{code:04X} is not allowed in YAML text",
+            path=path,
+            line=line,
+            column=column,
+        ) from None
+    except yaml.YAMLError as err:  # pragma: no cover - other errors without marks
+        raise _single(f"YAML error: {shorten(str(err), 200)}", path=path) from None
+    finally:
+        if loader is not None:
+            loader.dispose()
     problems.raise_if_any()
     return top
 
 
+#: Marks a mapping entry whose key was refused (its value is then dropped).
+_BAD_KEY = _V("scalar", None)
+
+
+def _tag_problem(tag: str, what: str) -> str:
+    if tag in _SCALAR_TAGS or tag in (_STD + "seq", _STD + "map"):
+        return f"YAML tag !!{tag[len(_STD) :]} does not fit {what}"
+    return f"YAML tag {shorten(tag, 60)!r} is not allowed in a domain file"
+
+
+#: With shared lists or dicts, a dict can stand for a tree exponentially
+#: larger than itself: at most this many values under shared containers.
+_MAX_SHARED = 10**5
+
+
 def _from_python(data: Any) -> _V:
-    """A dict (and its lists) -> _V tree without marks, iteratively."""
+    """A dict (and its lists) -> _V tree without marks, iteratively.
 
-    def make(value: Any, key: str) -> _V:
-        if isinstance(value, Mapping):
-            return _V("map", [], key)
+    Refuses a cycle (a dict or list inside itself) and a tree that sharing
+    blows up beyond :data:`_MAX_SHARED` values, naming the key path.
+    """
+
+    def make(value: Any, parent: _V | None, segment: str | int) -> _V:
+        t = type(value)
+        if t is str:
+            return _V("scalar", value, parent, segment)
+        if t is list or t is tuple:
+            return _V("seq", [], parent, segment)
+        if t is dict or isinstance(value, Mapping):
+            return _V("map", [], parent, segment)
         if isinstance(value, (list, tuple)):
-            return _V("seq", [], key)
-        return _V("scalar", value, key)
+            return _V("seq", [], parent, segment)
+        return _V("scalar", value, parent, segment)
 
-    top = make(data, "")
-    stack = [(data, top)]
+    top = make(data, None, "")
+    # (value, its _V, under a shared container?); None marks leaving the value on top.
+    stack: list[tuple[Any, _V, bool] | None] = [(data, top, False)]
+    push = stack.append
+    pop = stack.pop
+    open_ids: list[int] = []  # the containers on the current path
+    on_path: set[int] = set()
+    seen: set[int] = set()
+    shared_values = 0
     while stack:
-        value, v = stack.pop()
+        entry = pop()
+        if entry is None:
+            on_path.discard(open_ids.pop())
+            continue
+        value, v, shared = entry
+        ident = id(value)
+        if ident in on_path:
+            raise _single(
+                f"{v.key or 'the domain'}: this value contains itself (a cycle of dicts or "
+                "lists); a domain is a tree",
+                key=v.key or None,
+            )
+        if ident in seen:
+            shared = True
+        else:
+            seen.add(ident)
+        if shared:
+            shared_values += len(value)
+            if shared_values > _MAX_SHARED:
+                raise _single(
+                    f"{v.key or 'the domain'}: the dict shares its lists or dicts so much that "
+                    f"it stands for more than {_MAX_SHARED:,} values; give a plain tree",
+                    key=v.key or None,
+                )
+        on_path.add(ident)
+        open_ids.append(ident)
+        push(None)
+        out = v.value
         if v.kind == "map":
             for k, item in value.items():
-                name = k if isinstance(k, str) else repr(k)
-                sub = f"{v.key}.{name}" if v.key else name
-                kv = _V("scalar", k, sub)
-                iv = make(item, sub)
-                v.value.append((kv, iv))
-                stack.append((item, iv))
-        elif v.kind == "seq":
+                name = k if isinstance(k, str) else short_repr(k)
+                iv = make(item, v, name)
+                out.append((_V("scalar", k, v, name), iv))
+                if iv.kind != "scalar":
+                    push((item, iv, shared))
+        else:
             for i, item in enumerate(value):
-                iv = make(item, f"{v.key}[{i}]")
-                v.value.append(iv)
-                stack.append((item, iv))
+                iv = make(item, v, i)
+                out.append(iv)
+                if iv.kind != "scalar":
+                    push((item, iv, shared))
     return top
 
 
@@ -238,11 +471,37 @@ def _text(v: _V) -> str | None:
     return None
 
 
+#: Words people write for a key, and the key they mean (for "did you mean").
+_KEY_ALIASES = {
+    "demos": "demonstrations",
+    "demo": "demonstrations",
+    "demonstration": "demonstrations",
+    "examples": "demonstrations",
+    "traces": "demonstrations",
+    "init": "initial",
+    "goals": "goal",
+    "action": "actions",
+    "pre": "requires",
+    "precondition": "requires",
+    "preconditions": "requires",
+    "needs": "requires",
+    "add": "adds",
+    "effects": "adds",
+    "delete": "deletes",
+    "del": "deletes",
+    "removes": "deletes",
+    "desc": "description",
+}
+
+
 def _suggest(name: str, known: Any) -> str:
     matches = close_matches(name, known)
+    alias = _KEY_ALIASES.get(name.lower()) if isinstance(name, str) else None
+    if not matches and alias is not None and alias in known:
+        matches = [alias]
     if not matches:
         return ""
-    return " (did you mean " + " or ".join(repr(m) for m in matches) + "?)"
+    return " (did you mean " + " or ".join(_q(m) for m in matches) + "?)"
 
 
 def _mapping(v: _V, problems: _Problems, what: str) -> list[tuple[str, _V, _V]]:
@@ -260,7 +519,7 @@ def _mapping(v: _V, problems: _Problems, what: str) -> list[tuple[str, _V, _V]]:
         if key in seen:
             first = seen[key]
             where = f" (first at line {first.line})" if first.line is not None else ""
-            problems.add(kv, f"duplicate key {key!r}{where}")
+            problems.add(kv, f"duplicate key {_q(key)}{where}")
             continue
         seen[key] = kv
         out.append((key, kv, vv))
@@ -289,15 +548,26 @@ def _names(
             problems.add(item, f"{what} lists {item.what()}, expected a name", action=action)
             continue
         if not name or bad.search(name):
-            rule = "without whitespace" if facts else "without whitespace or any of <>{}[],"
-            problems.add(item, f"bad name {name!r} in {what} (names are non-empty, {rule})")
+            rule = _name_rule(name, facts)
+            problems.add(item, f"bad name {_q(name)} in {what} ({rule})")
             continue
         if name in seen:
-            problems.add(item, f"{name!r} is listed twice in {what}", action=action)
+            problems.add(item, f"{_q(name)} is listed twice in {what}", action=action)
             continue
         seen.add(name)
         out.append((name, item))
     return out
+
+
+def _name_rule(name: str, facts: bool) -> str:
+    """The rule that `name` breaks, for a "bad name" message."""
+    if name.startswith("#") and not facts:
+        return "a name cannot start with '#', which starts a comment in templan's text files"
+    if re.search("[\ud800-\udfff]", name):
+        return "it holds a lone surrogate, which is not text"
+    if facts:
+        return "names are non-empty, without whitespace"
+    return "names are non-empty, without whitespace or any of <>{}[],"
 
 
 def _string(v: _V, problems: _Problems, what: str) -> str:
@@ -308,6 +578,100 @@ def _string(v: _V, problems: _Problems, what: str) -> str:
         problems.add(v, f"{what} must be a string, found {v.what()}")
         return ""
     return text
+
+
+def _number(v: _V, problems: _Problems, what: str, *, action: str | None = None) -> Any:
+    """A cost: a non-negative int or float (exact: a float is read as its decimal text)."""
+    value = v.value if v.kind == "scalar" else None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        problems.add(v, f"{what} must be a number, found {v.what()}", action=action)
+        return 0
+    if value != value or value in (float("inf"), float("-inf")) or value < 0:
+        problems.add(v, f"{what} must be a finite number >= 0, found {_q(value)}", action=action)
+        return 0
+    return value
+
+
+def _location(v: _V, problems: _Problems, what: str) -> str:
+    name = _text(v)
+    if name is None or not name.strip() or _BAD_FACT.search(name):
+        problems.add(v, f"{what} must be a name (no whitespace), found {v.what()}")
+        return ""
+    return name
+
+
+def _costs(
+    entries: dict[str, tuple[_V, _V]],
+    actions: dict[str, Action],
+    raw_actions: list[tuple[str, _V, dict[str, Any]]],
+    problems: _Problems,
+) -> Costs | None:
+    """The cost keys: action costs, locations, distances, start, transitions."""
+    located = {a.location for a in actions.values() if a.location}
+    any_cost = any(a.cost for a in actions.values())
+    if not (located or any_cost or {"distances", "start", "transitions"} & set(entries)):
+        return None
+    distances: dict[tuple[str, str], Any] = {}
+    if "distances" in entries:
+        dv = entries["distances"][1]
+        for here, _kv, row in _mapping(dv, problems, "distances"):
+            for there, tkv, cell in _mapping(row, problems, f"distances of {_q(here)}"):
+                value = _number(cell, problems, f"distance from {_q(here)} to {_q(there)}")
+                pair = (here, there) if here <= there else (there, here)
+                if pair in distances and distances[pair] != value:
+                    problems.add(
+                        tkv,
+                        f"two distances between {_q(here)} and {_q(there)}: "
+                        f"{_q(distances[pair])} and {_q(value)}",
+                    )
+                distances[pair] = value
+    start = None
+    if "start" in entries:
+        start = _location(entries["start"][1], problems, "start") or None
+        if start is not None:
+            located_all = located | {start}
+        else:
+            located_all = located
+    else:
+        located_all = located
+    # Every pair of places the robot can move between needs a distance.
+    places = sorted(located_all)
+    missing = [
+        (a, b) for i, a in enumerate(places) for b in places[i + 1 :] if (a, b) not in distances
+    ]
+    if missing:
+        a, b = missing[0]
+        where = entries["distances"][0] if "distances" in entries else None
+        more = f" ({len(missing)} pairs in all)" if len(missing) > 1 else ""
+        text = f"no distance between {_q(a)} and {_q(b)}{more}: distances must give every pair"
+        if where is None:
+            for aname, kv, fields in raw_actions:
+                if fields.get("location") in (a, b):
+                    problems.add(kv, text + " of locations", action=aname)
+                    break
+        else:
+            problems.add(where, text + " of locations")
+    transitions: dict[tuple[str, str], Any] = {}
+    if "transitions" in entries:
+        tv = entries["transitions"][1]
+        for first, fkv, row in _mapping(tv, problems, "transitions"):
+            if first not in actions:
+                problems.add(
+                    fkv, f"unknown action {_q(first)} in transitions{_suggest(first, actions)}"
+                )
+                continue
+            for then, skv, cell in _mapping(row, problems, f"transitions of {_q(first)}"):
+                if then not in actions:
+                    problems.add(
+                        skv,
+                        f"unknown action {_q(then)} in transitions of {_q(first)}"
+                        f"{_suggest(then, actions)}",
+                    )
+                    continue
+                transitions[(first, then)] = _number(
+                    cell, problems, f"transition cost from {_q(first)} to {_q(then)}"
+                )
+    return Costs(distances=distances, start=start, transitions=transitions)
 
 
 def _build(top: _V | None, path: str | None, default_name: str, strict: bool) -> Domain:
@@ -335,7 +699,8 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
         if key not in TOP_KEYS:
             expected = ", ".join(TOP_KEYS)
             problems.add(
-                kv, f"unknown key {key!r}; expected one of: {expected}{_suggest(key, TOP_KEYS)}"
+                kv,
+                f"unknown key {_q(key)}; expected one of: {expected}{_suggest(key, TOP_KEYS)}",
             )
             continue
         entries[key] = (kv, vv)
@@ -369,11 +734,7 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
             problems.add(avalue, "actions must list at least one action")
         for aname, kv, vv in items:
             if _BAD_NAME.search(aname):
-                problems.add(
-                    kv,
-                    f"bad action name {aname!r} (names are non-empty, without whitespace or "
-                    "any of <>{}[],)",
-                )
+                problems.add(kv, f"bad action name {_q(aname)} ({_name_rule(aname, False)})")
                 continue
             if kv.line is not None:
                 marks[aname] = (kv.line, kv.column or 1)
@@ -383,26 +744,30 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
             elif vv.kind != "map":
                 problems.add(
                     vv,
-                    f"action {aname!r} must map to its keys ({', '.join(ACTION_KEYS)}) or be "
+                    f"action {_q(aname)} must map to its keys ({', '.join(ACTION_KEYS)}) or be "
                     f"empty, found {vv.what()}",
                     action=aname,
                 )
             else:
-                for key, kkv, kvv in _mapping(vv, problems, f"action {aname!r}"):
+                for key, kkv, kvv in _mapping(vv, problems, f"action {_q(aname)}"):
                     if key not in ACTION_KEYS:
                         problems.add(
                             kkv,
-                            f"unknown key {key!r} in action {aname!r}; expected one of: "
+                            f"unknown key {_q(key)} in action {_q(aname)}; expected one of: "
                             f"{', '.join(ACTION_KEYS)}{_suggest(key, ACTION_KEYS)}",
                             action=aname,
                         )
                     elif key == "description":
-                        fields[key] = _string(kvv, problems, f"description of {aname!r}")
+                        fields[key] = _string(kvv, problems, f"description of {_q(aname)}")
+                    elif key == "cost":
+                        fields[key] = _number(kvv, problems, f"cost of {_q(aname)}", action=aname)
+                    elif key == "location":
+                        fields[key] = _location(kvv, problems, f"location of {_q(aname)}")
                     else:
                         fields[key] = _names(
                             kvv,
                             problems,
-                            f"{key} of {aname!r}",
+                            f"{key} of {_q(aname)}",
                             facts=key != "after",
                             action=aname,
                         )
@@ -418,11 +783,12 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
             if other not in known:
                 problems.add(
                     item,
-                    f"unknown action {other!r} in after of {aname!r}{_suggest(other, declared)}",
+                    f"unknown action {_q(other)} in after of {_q(aname)}"
+                    f"{_suggest(other, declared)}",
                     action=aname,
                 )
             elif other == aname:
-                problems.add(item, f"action {aname!r} cannot come after itself", action=aname)
+                problems.add(item, f"action {_q(aname)} cannot come after itself", action=aname)
             else:
                 after.append(other)
                 if item.line is not None:
@@ -437,7 +803,11 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
             tuple(deletes),
             tuple(after),
             fields.get("description", ""),
+            fields.get("cost") or 0,
+            fields.get("location") or None,
         )
+    costs = _costs(entries, actions, raw_actions, problems)
+
     # A requirement that names an action and that nothing produces is a mix-up
     # of requires (facts) and after (actions).
     produced = set(initial)
@@ -448,8 +818,8 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
             if fact in known and fact not in produced:
                 problems.add(
                     item,
-                    f"requires of {aname!r} names the action {fact!r}, which is not a fact "
-                    f"(no action adds it); to run {aname!r} only after {fact!r}, write "
+                    f"requires of {_q(aname)} names the action {_q(fact)}, which is not a fact "
+                    f"(no action adds it); to run {_q(aname)} only after {_q(fact)}, write "
                     f"after: [{fact}]",
                     action=aname,
                 )
@@ -464,17 +834,36 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
         elif dv.kind != "seq":
             problems.add(dv, f"demonstrations must be a list of demonstrations, found {dv.what()}")
         elif dv.value and all(_text(item) is not None for item in dv.value):
-            problems.add(
-                dv,
-                "demonstrations must be a list of demonstrations, each a list of action names;"
-                " found one list of names (write [[a, b, c]] for a single demonstration)",
-            )
+            texts = [_text(item) or "" for item in dv.value]
+            spaced = [t for t in texts if _SEPARATED.search(t.strip())]
+            if spaced:  # each demonstration written as one string: "a b c"
+                names = [n for n in _SEPARATED.split(spaced[0].strip()) if n]
+                found = (
+                    f"the string {_q(spaced[0])}"
+                    if len(texts) == 1
+                    else f"{len(texts)} strings, such as {_q(spaced[0])}"
+                )
+                problems.add(
+                    dv,
+                    f"demonstrations must each be a list of action names; found {found} "
+                    f"(write - [{', '.join(names)}] for each demonstration)",
+                )
+            else:
+                problems.add(
+                    dv,
+                    "demonstrations must be a list of demonstrations, each a list of action "
+                    "names; found one list of names (write [[a, b, c]] for a single "
+                    "demonstration)",
+                )
         else:
             for number, item in enumerate(dv.value, 1):
                 if item.kind != "seq":
                     hint = ""
-                    if _text(item) is not None:
-                        hint = " (write [a, b, c] or a block list)"
+                    text = _text(item)
+                    if text is not None:
+                        names = [n for n in _SEPARATED.split(text.strip()) if n]
+                        shown = ", ".join(names) if len(names) > 1 else "a, b, c"
+                        hint = f" (write [{shown}] or a block list)"
                     problems.add(
                         item,
                         f"demonstration {number} must be a list of action names, found "
@@ -497,7 +886,7 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
                     if step_name not in known:
                         problems.add(
                             step,
-                            f"unknown action {step_name!r} in demonstration {number} at position "
+                            f"unknown action {_q(step_name)} in demonstration {number} at position "
                             f"{p}{_suggest(step_name, declared)}",
                             action=step_name,
                         )
@@ -506,7 +895,7 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
                     if step_name in seen:
                         problems.add(
                             step,
-                            f"demonstration {number} repeats {step_name!r} at position {p} "
+                            f"demonstration {number} repeats {_q(step_name)} at position {p} "
                             f"(first at position {seen[step_name]})",
                             action=step_name,
                         )
@@ -529,6 +918,11 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
                 if ok:
                     demos.append(demo)
                     demo_nodes.append(item)
+                    if item.line is not None:  # ("demonstration", number[, position])
+                        marks[("demonstration", number)] = (item.line, item.column or 1)
+                        for p, step in enumerate(item.value):
+                            if step.line is not None:
+                                marks[("demonstration", number, p)] = (step.line, step.column or 1)
 
     # The model.
     model: TEM | None = None
@@ -559,12 +953,8 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
                         and ("\n" not in text)
                     ):
                         shift = 1 if model_node.style in ('"', "'") else 0
-                        at = _V(
-                            "scalar",
-                            None,
-                            model_node.key,
-                            model_node.line,
-                            (model_node.column or 1) + err.position + shift,
+                        at = model_node.moved(
+                            model_node.line, (model_node.column or 1) + err.position + shift
                         )
                     problems.add(
                         at,
@@ -577,7 +967,7 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
                 if a not in known:
                     problems.add(
                         model_node,
-                        f"unknown action {a!r} in model{_suggest(a, declared)}",
+                        f"unknown action {_q(a)} in model{_suggest(a, declared)}",
                         action=a,
                     )
             lacking = [a for a in declared if a not in in_model]
@@ -616,6 +1006,7 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
         description=description,
         path=path,
         marks=marks,
+        costs=costs,
     )
     if strict:
         _raise_if_inconsistent(domain)
@@ -662,7 +1053,9 @@ def load_domain(source: str | os.PathLike[str] | IO[str], *, strict: bool = Fals
     ----------
     source : str, path-like or file object
         A :class:`pathlib.Path` or a string without a line break is a file
-        name; a string with a line break is the YAML text itself (named
+        name, a folder holding ``domain.yaml``, or the name of a shipped
+        example (``"tea"``, see :mod:`templan.examples`; a file of that name
+        wins); a string with a line break is the YAML text itself (named
         ``<string>`` in messages); an object with ``read()`` is read (named
         by its ``name`` attribute, if any).
     strict : bool, default False
@@ -709,6 +1102,8 @@ def load_domain(source: str | os.PathLike[str] | IO[str], *, strict: bool = Fals
     ... ''')
     >>> print(domain.model)
     <{boil get_cup} pour>
+    >>> load_domain("tea").count()          # a shipped example, by name
+    24
     >>> load_domain("name: x\\nactions: {a: {after: [b]}}\\n")
     Traceback (most recent call last):
     ...
@@ -731,7 +1126,10 @@ def load_domain(source: str | os.PathLike[str] | IO[str], *, strict: bool = Fals
         raise TypeError(
             f"load_domain() takes a path, YAML text or a file object, not {type(source).__name__}"
         )
-    path = os.fspath(source)
+    from ..examples import hint, resolve
+
+    given = os.fspath(source)
+    path = resolve(given)
     try:
         with open(path, "rb") as f:
             data = f.read()
@@ -739,6 +1137,8 @@ def load_domain(source: str | os.PathLike[str] | IO[str], *, strict: bool = Fals
         reason = f"cannot read the domain file: {err.strerror or err}"
         if isinstance(source, str) and ":" in source:
             reason += " (to load YAML text, pass a string with a line break)"
+        elif isinstance(err, FileNotFoundError) and hint(given, "domain"):
+            reason += f" ({hint(given, 'domain')})"
         raise _single(reason, path=path) from err
     text = _decode(data, path)
     return _build(_compose(text, path), path, _default_name(path), strict)
