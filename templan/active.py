@@ -934,6 +934,10 @@ class TeachingSession:
             _check_domain(domain, tree, shown)
         self._domain = domain
         self._domains: dict[str, Domain] = {}
+        self._counts: dict[str, int] = {}
+        self._needs: list[int] | None = None
+        self._orders: _Orders | None = None
+        self._hidden_of: dict[tuple[Any, ...], bool] = {}
         self.ask_for_demos = bool(ask_for_demos)
         self._verify = bool(verify)
         self._start_model = model.copy()
@@ -1399,17 +1403,47 @@ class TeachingSession:
         ``c a b``).  The first :data:`_UNSEEN_LOOK` generalisations of
         `cover` are tried for a plan that the domain allows, the model
         rejects and no invalid answer rules out.
+
+        Every plan answered invalid in a session with a domain is one the
+        domain allows, so none lies in `cover` but not in the model: only
+        the covers of `cover` can hold one, and :class:`_CoverView` finds
+        them by look-ups.  A generalisation whose every new plan breaks a
+        precedence the preconditions force (:func:`_hidden_cover`) adds no
+        valid plan and is passed over without counting.  So each one costs
+        O(n) and, only when it may have a new valid plan, one learning step
+        and a count of its valid plans (kept per model).
         """
         tree = cover._require()
-        rejected = [f.plan for f in self._facts if not f.valid]
+        view: _CoverView | None = None
+        need = self._need()
+        hidden = self._hidden_of
+        pos = self._index.pos
+        from .check import accepts_positions
+
         for number, cand in enumerate(_candidates(tree)):
             if number >= _UNSEEN_LOOK:
                 break
+            if cand[0] != "C":
+                key = (_signature(tree, cand[1]), *cand[:1], *cand[2:])
+                surely = hidden.get(key)
+                if surely is None:
+                    surely = hidden[key] = _hidden_cover(tree, cand, need)
+                if surely:
+                    continue  # no valid plan outside `cover`, so none outside the model
+            if view is None:
+                view = _CoverView(tree, self._index, self._order_index(), self._flip)
+                if view.inside:
+                    return None  # an invalid answer lies in it: so in every model above it
             witness = _witness(tree, self._start, cand)
+            killers = view.killers(witness)
+            if killers:
+                continue  # an invalid answer lies in it
             above = cover.copy()
             above.add(tuple(tree.names[i] for i in witness.order(tree.n)))
-            if any(above.accepts(r) for r in rejected):
-                continue
+            if killers is None:
+                atree = above._require()
+                if any(accepts_positions(atree, pos[i]) for i in view.suspects(witness)):
+                    continue
             plan = self._fresh_plan(above, self._model)
             if plan is None:
                 continue
@@ -1439,6 +1473,8 @@ class TeachingSession:
         plan = tuple(tree.names[i] for i in witness.order(n))
         if plan in self._asked:
             return None  # answered invalid already (a valid one would be in the model)
+        if self._domain is not None and witness.cand[0] != "C":
+            return self._open_domain_plan(witness, plan)
         suspects = self._suspects(witness)
         cover: TEM | None = None
         if suspects:
@@ -1515,12 +1551,45 @@ class TeachingSession:
         return False
 
     # -- domains ------------------------------------------------------------------------------
+    def _open_domain_plan(self, witness: _Witness, plan: tuple[str, ...]) -> tuple[str, ...] | None:
+        """:meth:`_open_plan` with a domain, for a cover that is not a merge.
+
+        An invalid plan in the cover is found by look-ups, without learning
+        the cover (:meth:`_Orders.with_order`: the plans that order the
+        group's children as the cover's question does, then those with
+        the cover's ``N`` that break no other group).
+        """
+        tree = self._tree
+        typ, v = witness.cand[0], witness.cand[1]
+        order = _cand_order(tree, witness.cand)
+        index = self._index
+        cuts = frozenset(lo for lo, _ in witness.blocks[1:]) if typ == "A" else frozenset()
+        from .robust._diagnose import broken_nodes
+
+        non_flip, pos = index.non_flip, index.pos
+        for i in self._order_index().with_order(tree, v, order):
+            if non_flip[i] == cuts and all(x == v for x in broken_nodes(tree, pos[i])):
+                return None  # an invalid answer lies in it
+        cover = self._model.copy()
+        cover.add(plan)
+        return self._domain_plan(cover, witness)
+
+    def _order_index(self) -> _Orders:
+        """The session's :class:`_Orders` (made again when the index is rebuilt)."""
+        orders = self._orders
+        if orders is None or orders.index is not self._index:
+            orders = self._orders = _Orders(self._index)
+        return orders
+
     def _domain_plan(self, cover: TEM, witness: _Witness) -> tuple[str, ...] | None:
         """A plan of `cover`, not of the model, valid under the domain; None if none is."""
         domain = self._domain
         assert domain is not None
         rng = self._rng
         if witness.cand[0] != "C":
+            if _hidden_cover(self._tree, witness.cand, self._need()):
+                self._unseen.append(cover)  # no valid plan of its own, surely
+                return None
             forced = _forced(cover, witness)
             plan = _domain_walk(domain, forced, rng)
             if plan is not None and plan not in self._asked:
@@ -1528,16 +1597,16 @@ class TeachingSession:
             if plan is None:
                 self._unseen.append(cover)
                 return None
-        here = self._under(cover)
         mine = self._domain_count()
         try:
-            if here.count() == mine:
+            if self._count(cover) == mine:
                 # the preconditions leave this generalisation no plan of its own;
                 # one above it may have some (see _next_unseen)
                 self._unseen.append(cover)
                 return None
         except TemplanError:
             pass
+        here = self._under(cover)
         for _ in range(64):
             try:
                 plan = here.sample(rng)
@@ -1550,25 +1619,42 @@ class TeachingSession:
                 return plan
         return None
 
+    def _need(self) -> list[int]:
+        """The precedences every valid plan keeps (:func:`_precedences`), made once."""
+        need = self._needs
+        if need is None:
+            assert self._domain is not None
+            need = self._needs = _precedences(self._domain, self._start)
+        return need
+
     def _domain_count(self) -> int:
-        cached = getattr(self, "_count_cache", None)
-        if cached is not None and cached[0] is self._tree:
-            return cached[1]  # type: ignore[no-any-return]
-        assert self._domain is not None
-        count = self._under(self._model).count()
-        self._count_cache = (self._tree, count)
+        """The current model's valid plans under the domain."""
+        return self._count(self._model)
+
+    def _count(self, model: TEM) -> int:
+        """`model`'s valid plans under the domain, kept per model for the whole session."""
+        key = model.notation()
+        counts = self._counts
+        count = counts.get(key)
+        if count is None:
+            count = counts[key] = self._under(model, key).count()
         return count
 
-    def _under(self, model: TEM) -> Domain:
-        """The session's preconditions over `model` (kept per model: counts are memoised)."""
+    def _under(self, model: TEM, key: str | None = None) -> Domain:
+        """The session's preconditions over `model` (kept per model: counts are memoised).
+
+        The last 256 models used are kept (`key` is `model`'s notation).
+        """
         assert self._domain is not None
-        key = model.notation()
+        if key is None:
+            key = model.notation()
         cache = self._domains
-        here = cache.get(key)
+        here = cache.pop(key, None)
         if here is None:
-            if len(cache) > 256:
-                cache.clear()
-            here = cache[key] = _with_model(self._domain, model)
+            if len(cache) >= 256:
+                del cache[next(iter(cache))]  # the least recently used
+            here = _with_model(self._domain, model)
+        cache[key] = here  # (re)inserted last: the most recent
         return here
 
     # -- verification -----------------------------------------------------------------------
@@ -1654,12 +1740,12 @@ class TeachingSession:
         """A plan of `cover` that `base` rejects and that was not asked yet."""
         rng = self._rng
         if self._domain is not None:
-            here = self._under(cover)
             try:
-                if here.count() == self._under(base).count():
+                if self._count(cover) == self._count(base):
                     return None  # no plan of the domain outside `base`
             except TemplanError:
                 pass
+            here = self._under(cover)
             for _ in range(64):
                 try:
                     plan = here.sample(rng)
@@ -1864,6 +1950,271 @@ def _check_domain(domain: Domain, tree: Tree, shown: Sequence[tuple[str, ...]]) 
         verdict = domain.validate(plan)
         if not verdict:
             raise DemoError(f"the demo breaks the domain's preconditions: {verdict.problems[0]}")
+
+
+class _Orders:
+    """How the plans answered invalid order the children of each group, worked out once.
+
+    Kept for the whole session (for one :class:`_Index`: a revised answer
+    rebuilds it), per group signature (span, kind and children, so the
+    same group in different models shares its entry).
+    """
+
+    __slots__ = ("by_group", "by_order", "index")
+
+    def __init__(self, index: _Index):
+        self.index = index
+        self.by_group: dict[tuple[int, ...], dict[int, tuple[int, ...] | None]] = {}
+        self.by_order: dict[tuple[int, ...], tuple[list[int], dict[tuple[int, ...], list[int]]]]
+        self.by_order = {}
+
+    def with_order(self, tree: Tree, v: int, order: tuple[int, ...]) -> list[int]:
+        """Every invalid plan that orders `v`'s children as `order` (its span in one piece).
+
+        The plans are filed by their order when `v`'s signature is first
+        looked up, and the new ones at each later look-up: O(size of v)
+        per plan and group signature over the session.
+        """
+        sig = _signature(tree, v)
+        entry = self.by_order.get(sig)
+        if entry is None:
+            entry = self.by_order[sig] = ([0], {})
+        done, orders = entry
+        known, work = self.of(tree, v)
+        for i in range(done[0], len(self.index.pos)):
+            mine = known[i] if i in known else work(i)
+            if mine is not None:
+                orders.setdefault(mine, []).append(i)
+        done[0] = len(self.index.pos)
+        return orders.get(order, [])
+
+    def of(self, tree: Tree, v: int) -> tuple[dict[int, tuple[int, ...] | None], Any]:
+        """The orders known for `v`'s signature, and a function to work one out."""
+        sig = _signature(tree, v)
+        known = self.by_group.get(sig)
+        if known is None:
+            known = self.by_group[sig] = {}
+        pos = self.index.pos
+
+        def work(i: int) -> tuple[int, ...] | None:
+            order = known[i] = _child_order(tree, v, pos[i])
+            return order
+
+        return known, work
+
+
+class _CoverView:
+    """The plans answered invalid that lie in the covers of one model.
+
+    `tree` is a model above the session's current one (`flips`: the
+    current one's flip table; `index` and `orders`: the session's invalid
+    plans).  A plan ``r`` that `tree` rejects lies in a cover ``Y`` of
+    `tree` exactly when it breaks no group of `tree` but the one ``Y``
+    changes, and orders that group's children as ``Y``'s own question does
+    (its span in one piece; an r-group either way round), so that its
+    ``N(r)`` (the neighbours of the reference that ``r`` reverses and
+    `tree` never does) is ``Y``'s block boundaries when ``Y`` makes a run
+    of an s-group an r-group, and empty otherwise (see :class:`_Index`).
+    For a merge, the group dissolved and its parent may be broken.  ``N``
+    relative to `tree` is the index's ``N`` (relative to the current
+    model) less the boundaries `tree` opens: the view starts in O(1) per
+    invalid plan, and a look-up costs O(1) per plan of its bucket (the
+    orders are worked out once per group, :class:`_Orders`).
+    """
+
+    __slots__ = ("broken", "by_cuts", "empty", "index", "inside", "orders", "tree")
+
+    def __init__(self, tree: Tree, index: _Index, orders: _Orders, flips: Sequence[bool]):
+        self.tree = tree
+        self.index = index
+        self.orders = orders
+        mine = _flips(tree)
+        opened = {b for b in range(1, tree.n) if mine[b] and not flips[b]}
+        self.by_cuts: dict[frozenset[int], list[int]] = {}
+        self.empty: list[int] = []
+        for i, nf in enumerate(index.non_flip):
+            rest = nf - opened if opened else nf
+            if rest:
+                self.by_cuts.setdefault(frozenset(rest), []).append(i)
+            else:
+                self.empty.append(i)
+        # Plans the current model accepts (a "no" to a confirming question).
+        # No other invalid plan lies in `tree`: see _next_unseen.
+        self.inside = bool(index.breaking(frozenset()))
+        self.broken: dict[frozenset[tuple[int, int]], list[int]] | None = None
+
+    def killers(self, witness: _Witness) -> list[int] | None:
+        """An invalid plan in the cover of `witness` (a list of one), or none.
+
+        None for a merge (not worked out here: see :meth:`suspects`).
+        Exact for the other covers: O(1) for each plan of the bucket, and
+        O(n) for each plan that orders the group's children as the cover's
+        question does, until one breaks no other group.
+        """
+        tree = self.tree
+        typ = witness.cand[0]
+        v = witness.cand[1]
+        if typ == "A":
+            bucket = self.by_cuts.get(frozenset(lo for lo, _ in witness.blocks[1:]), [])
+        elif typ == "B":
+            bucket = self.empty
+        else:
+            return None
+        if not bucket:
+            return []
+        order = _cand_order(tree, witness.cand)
+        from .robust._diagnose import broken_nodes
+
+        known, work = self.orders.of(tree, v)
+        pos = self.index.pos
+        for i in bucket:
+            mine = known[i] if i in known else work(i)
+            if mine == order and all(x == v for x in broken_nodes(tree, pos[i])):
+                return [i]
+        return []
+
+    def suspects(self, witness: _Witness) -> list[int]:
+        """The invalid plans that could lie in the cover of `witness` (a superset)."""
+        found = self.killers(witness)
+        if found is not None:
+            return found
+        tree = self.tree
+        if self.broken is None:
+            from .robust._diagnose import broken_nodes
+
+            start, end = tree.start, tree.end
+            pos = self.index.pos
+            self.broken = {}
+            for i in self.empty:
+                key = frozenset((start[v], end[v]) for v in broken_nodes(tree, pos[i]))
+                self.broken.setdefault(key, []).append(i)
+        w = witness.cand[1]
+        p = tree.parent[w]
+        span_w = (tree.start[w], tree.end[w])
+        span_p = (tree.start[p], tree.end[p])
+        broken = self.broken
+        return broken.get(frozenset({span_w}), []) + broken.get(frozenset({span_w, span_p}), [])
+
+
+def _child_order(tree: Tree, v: int, pos: Sequence[int]) -> tuple[int, ...] | None:
+    """The order (0..k-1) of `v`'s children in the plan `pos`, r-groups read one way.
+
+    None when `v`'s actions are not consecutive in the plan.  O(size of v).
+    """
+    kids = tree.children[v]
+    assert kids is not None
+    start, end = tree.start, tree.end
+    span = pos[start[v] : end[v] + 1]
+    if max(span) - min(span) != end[v] - start[v]:
+        return None
+    first = [min(pos[start[c] : end[c] + 1]) for c in kids]
+    seq = tuple(sorted(range(len(kids)), key=first.__getitem__))
+    if tree.kind[v] == R and seq[0] > seq[-1]:
+        seq = seq[::-1]
+    return seq
+
+
+def _cand_order(tree: Tree, cand: _Candidate) -> tuple[int, ...]:
+    """The order (0..k-1) of the group's children in the plan of a candidate (not a merge).
+
+    The same as :func:`_child_order` of its witness's plan, in O(k).
+    """
+    _, v, a, b, cuts = cand
+    kids = tree.children[v]
+    assert kids is not None
+    k = len(kids)
+    edges = (0, *cuts, b - a + 1)
+    run: list[int] = []
+    for x, y in reversed(list(zip(edges, edges[1:]))):
+        run.extend(range(a + x, a + y))
+    seq = (*range(a), *run, *range(b + 1, k))
+    if tree.kind[v] == R and seq[0] > seq[-1]:
+        seq = seq[::-1]
+    return seq
+
+
+def _precedences(domain: Domain, tree: Tree) -> list[int]:
+    """``need[y]``: a bit mask of the actions that precede action y in every valid plan.
+
+    Sound, not complete: the ``after:`` lists; an action requiring a fact
+    the initial state lacks and only one other action adds comes after
+    that action; one requiring an initial fact that nothing adds comes
+    before every other action deleting it; then the transitive closure.
+    Positions are `tree`'s (the reference order).  O(n^2 / word).
+    """
+    index = tree.index
+    actions = domain.actions
+    initial = domain.initial
+    adders: dict[str, list[int]] = {}
+    deleters: dict[str, list[int]] = {}
+    for name, action in actions.items():
+        for fact in action.adds:
+            adders.setdefault(fact, []).append(index[name])
+        for fact in action.deletes:
+            deleters.setdefault(fact, []).append(index[name])
+    need = [0] * tree.n
+    for name, action in actions.items():
+        y = index[name]
+        for before in action.after:
+            need[y] |= 1 << index[before]
+        for fact in action.requires:
+            others = [x for x in adders.get(fact, ()) if x != y]
+            if fact not in initial and len(others) == 1:
+                need[y] |= 1 << others[0]
+            if fact in initial and not adders.get(fact):
+                for x in deleters.get(fact, ()):
+                    if x != y:
+                        need[x] |= 1 << y
+    changed = True
+    while changed:  # closure: at most n rounds, usually two or three
+        changed = False
+        for y in range(tree.n):
+            mask = need[y]
+            grown = mask
+            rest = mask
+            while rest:
+                low = rest & -rest
+                grown |= need[low.bit_length() - 1]
+                rest ^= low
+            if grown != mask:
+                need[y] = grown
+                changed = True
+    return need
+
+
+def _breaks_order(tree: Tree, v: int, order: Sequence[int], need: Sequence[int]) -> bool:
+    """Do `v`'s children in `order` put an action before one that must precede it?"""
+    kids = tree.children[v]
+    assert kids is not None
+    start, end = tree.start, tree.end
+    later = 0
+    for j in reversed(order):
+        c = kids[j]
+        mask = ((1 << (end[c] + 1)) - 1) ^ ((1 << start[c]) - 1)
+        want = 0
+        for y in range(start[c], end[c] + 1):
+            want |= need[y]
+        if want & later:
+            return True
+        later |= mask
+    return False
+
+
+def _hidden_cover(tree: Tree, cand: _Candidate, need: Sequence[int]) -> bool:
+    """Do the preconditions surely leave the cover `cand` of `tree` no plan outside `tree`?
+
+    Its plans outside `tree` order the group's children as its question does
+    (an r-group's also the other way round); when every such order puts an
+    action before one that must precede it (:func:`_precedences`), none is
+    valid.  Merges are not worked out (False).  O(size of the group).
+    """
+    typ, v = cand[0], cand[1]
+    if typ == "C":
+        return False
+    order = _cand_order(tree, cand)
+    if not _breaks_order(tree, v, order, need):
+        return False
+    return typ == "A" or _breaks_order(tree, v, order[::-1], need)
 
 
 def _with_model(domain: Domain, model: TEM) -> Domain:
