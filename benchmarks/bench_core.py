@@ -9,18 +9,21 @@ are the minimum of 5 runs after a warm-up (median and max in the CSV).
 Prints a table, the fitted exponent of each operation between 10^3 and
 10^5, and writes benchmarks/results/core.csv.
 
-Then ``count()`` alone from 10^4 to 10^6 actions (random targets, cache
-cleared before each call), beside the one-by-one product it replaced
-(``total *= k!`` into one growing integer); prints the time per action and
-the fitted exponent between 10^4 and 10^6, and writes
-benchmarks/results/count.csv.
+Then ``count()`` alone from 10^4 to 10^6 actions (``count_tree`` on random
+targets, so nothing is cached), beside the one-by-one product it replaced
+(``total *= k!`` into one growing integer); prints the CPU time per action
+(``time.process_time``: on a shared machine, wall time at 10^6 also counts
+the time the process waits for a core) and the fitted exponent between
+10^4 and 10^6, and writes benchmarks/results/count.csv.
 """
 
 from __future__ import annotations
 
+import datetime
 import math
 import random
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -92,7 +95,7 @@ def count_one_by_one(tree: Tree) -> int:
 def bench_count() -> None:
     """count() from 10^4 to 10^6 actions, beside the one-by-one product."""
     print()
-    print("count() on random targets (cache cleared), time per action")
+    print("count() on random targets, CPU time (time.process_time), fastest of 7 (3 old)")
     head = ["n", "count()", "per action", "one by one", "per action", "ratio"]
     print("".join(f"{h:>{w}}" for h, w in zip(head, (10, 14, 12, 14, 12, 8))))
     rows = []
@@ -100,8 +103,11 @@ def bench_count() -> None:
     for n in COUNT_SIZES:
         tree = random_tem(n, rng=random.Random(n))._tree
         assert count_tree(tree) == count_one_by_one(tree)
-        t_new = time_call(lambda: count_tree(tree), repeat=5)
-        t_old = time_call(lambda: count_one_by_one(tree), repeat=3 if n < 10**6 else 1, warmup=0)
+        cpu = time.process_time
+        t_new = time_call(lambda: count_tree(tree), repeat=7, clock=cpu)
+        t_old = time_call(
+            lambda: count_one_by_one(tree), repeat=3 if n < 10**6 else 1, warmup=0, clock=cpu
+        )
         new.append(t_new[0])
         old.append(t_old[0])
         print(
@@ -121,7 +127,7 @@ def bench_count() -> None:
 
 def main() -> None:
     if "--count" in sys.argv:
-        print(f"# {machine()}")
+        print(f"# {machine()}; {datetime.date.today().isoformat()}")
         bench_count()
         return
     quick = "--quick" in sys.argv

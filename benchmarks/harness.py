@@ -27,11 +27,13 @@ def time_call(
     repeat: int = 5,
     warmup: int = 1,
     setup: Callable[[], object] | None = None,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> tuple[float, float, float]:
     """(min, median, max) seconds of `repeat` calls of `fn`, after `warmup` calls.
 
     `setup`, if given, runs before each call and is not timed; its result is
-    passed to `fn`.
+    passed to `fn`.  `clock` is wall time by default; ``time.process_time``
+    gives CPU time, which other jobs on a shared machine disturb less.
     """
     for _ in range(warmup):
         arg = setup() if setup else None
@@ -39,9 +41,9 @@ def time_call(
     times = []
     for _ in range(repeat):
         arg = setup() if setup else None
-        t0 = time.perf_counter()
+        t0 = clock()
         fn(arg) if setup else fn()  # type: ignore[call-arg]
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return min(times), statistics.median(times), max(times)
 
 

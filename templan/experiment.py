@@ -45,8 +45,10 @@ after every demo (``tests/test_experiment.py`` checks it against
 built once per experiment.
 
 The experiment's figures in the thesis (1000 runs on TESTER, a 2013
-MacBook Pro, Java) are in :data:`THESIS`; ``docs/experiment.md`` compares
-them with this implementation and explains the difference.
+MacBook Pro, Java) are in :data:`THESIS`.  They measure a bug in the
+equality test of the thesis author's Java code, not the learner: with the
+test fixed, that code gives this module's figures (``docs/experiment.md``,
+``benchmarks/bench_java.py``).
 """
 
 from __future__ import annotations
@@ -81,7 +83,9 @@ __all__ = [
 
 #: The thesis' figures for 1000 experiments on TESTER (Chapter 5): demos
 #: ("random traversals") per experiment, and the time per iteration on a
-#: 2013 MacBook Pro (2.3 GHz Core i5) with the author's Java code.
+#: 2013 MacBook Pro (2.3 GHz Core i5) with the author's Java code.  The
+#: demo counts are those of that code's buggy equality test (see
+#: ``docs/experiment.md``); the corrected mean is 13.10.
 THESIS: dict[str, float] = {
     "runs": 1000,
     "total_iterations": 35906,
