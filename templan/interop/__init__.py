@@ -19,7 +19,8 @@ Each submodule talks to one library and imports it only when called, so
   HTN planning problem whose solutions are exactly its valid plans),
   :func:`plan_from_gtpyhop`.
 * :mod:`templan.interop.hddl`: :func:`to_hddl` (a domain as hierarchical
-  PDDL for HTN planners), :func:`plan_from_hddl`.
+  PDDL for HTN planners), :func:`plan_from_hddl`, :func:`solve_hddl` (read
+  back by unified-planning and solved by Aries).
 
 unified-planning, py_trees and pm4py come with the ``interop`` extra:
 ``pip install "templan[interop]"``; GTPyhop and the Aries HTN planner with
@@ -48,6 +49,7 @@ __all__ = [
     "plan_from_gtpyhop",
     "to_hddl",
     "plan_from_hddl",
+    "solve_hddl",
 ]
 
 _WHERE = {
@@ -67,6 +69,7 @@ _WHERE = {
     "plan_from_gtpyhop": "gtpyhop",
     "to_hddl": "hddl",
     "plan_from_hddl": "hddl",
+    "solve_hddl": "hddl",
 }
 
 
