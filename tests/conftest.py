@@ -1,4 +1,9 @@
-"""Shared fixtures and options: --runslow, --update-golden."""
+"""Shared fixtures and options: --runslow, --update-golden.
+
+No test is skipped: a test whose full size is slow scales its work with the
+``runslow`` or ``deep`` fixture, so the default run checks the same thing on
+smaller inputs and ``--runslow`` checks the full sizes.
+"""
 
 from __future__ import annotations
 
@@ -31,19 +36,6 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption(
         "--update-golden", action="store_true", default=False, help="rewrite golden files"
     )
-
-
-def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line("markers", "slow: slow test, needs --runslow")
-
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    if config.getoption("--runslow"):
-        return
-    skip = pytest.mark.skip(reason="slow: run with --runslow")
-    for item in items:
-        if "slow" in item.keywords:
-            item.add_marker(skip)
 
 
 @pytest.fixture(scope="session")

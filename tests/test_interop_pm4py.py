@@ -424,15 +424,17 @@ def test_token_replay_fits_random_models(pm4py: Any) -> None:
         assert set(_replay(pm4py, *to_petri_net(model), plans).values()) == {1.0}, str(model)
 
 
-@pytest.mark.slow
-def test_token_replay_fits_every_plan_of_five_actions_and_more_random_models(pm4py: Any) -> None:
+def test_token_replay_fits_every_plan_of_five_actions_and_more_random_models(
+    pm4py: Any, runslow: bool
+) -> None:
+    """Every model of 5 actions (every tenth by default) and random models."""
     from templan.interop.pm4py import to_petri_net
 
-    for nested in all_models(5):
+    for nested in all_models(5)[:: 1 if runslow else 10]:
         model = parse(ref_text(nested))
         assert set(_replay(pm4py, *to_petri_net(model), model.plans()).values()) == {1.0}
     rng = random.Random(5)
-    for model in _random_models(100, seed=21):
+    for model in _random_models(100 if runslow else 15, seed=21):
         plans = [model.sample(rng) for _ in range(20)]
         assert set(_replay(pm4py, *to_petri_net(model), plans).values()) == {1.0}, str(model)
 
@@ -505,23 +507,13 @@ def test_petri_net_shapes(pm4py: Any) -> None:
         to_petri_net(TEM())
 
 
-def test_petri_net_of_a_deep_chain_builds_without_recursion(pm4py: Any) -> None:
+def test_petri_net_of_a_deep_chain_builds_without_recursion(pm4py: Any, deep: int) -> None:
+    """10,000 nested groups (100,000 with --runslow): far past the recursion limit."""
     from test_deep import chain_text
 
     from templan.interop.pm4py import to_petri_net
 
-    assert sys.getrecursionlimit() <= 10_000
-    n = 10_000
-    net, im, fm = to_petri_net(parse(chain_text(n)))
-    assert sum(1 for t in net.transitions if t.label is not None) == n
-    assert len(im) == len(fm) == n  # source or sink, and one mutex per group
-
-
-@pytest.mark.slow
-def test_petri_net_of_a_100000_deep_chain(pm4py: Any) -> None:
-    from test_deep import N, chain_text
-
-    from templan.interop.pm4py import to_petri_net
-
-    net, _, _ = to_petri_net(parse(chain_text(N)))
-    assert sum(1 for t in net.transitions if t.label is not None) == N
+    assert sys.getrecursionlimit() < deep
+    net, im, fm = to_petri_net(parse(chain_text(deep)))
+    assert sum(1 for t in net.transitions if t.label is not None) == deep
+    assert len(im) == len(fm) == deep  # source or sink, and one mutex per group
