@@ -1,0 +1,179 @@
+"""Active teaching with and without a domain: questions asked, side by side.
+
+    python benchmarks/bench_active_domain.py [--seeds 10] [--sizes 10,20,30]
+
+A :class:`templan.active.TeachingSession` starts from one valid demo and
+asks until it is done; the person is simulated from a hidden task: a plan
+is valid when the task's model accepts it *and* it keeps the domain's
+preconditions (a person cannot carry out a plan that breaks them).  Each
+task is taught twice from the same first demo:
+
+* without the domain: the session may ask about orders the preconditions
+  already rule out (the person says no to each);
+* with ``domain=``: it proposes only plans valid under the domain, and never
+  asks about a generalisation the preconditions leave no valid plan for.
+
+The session with the domain must end at a model with exactly the task's
+valid plans under the preconditions (checked by counting them, and by
+listing them up to 5,000), and every plan it proposes must keep the
+preconditions (checked).  Without the domain the person must reject every
+plan that breaks a precondition, so the session may end at a narrower
+model: ``reached_plain`` counts the valid plans that model allows.
+
+Tasks: the shipped domains (the task is the domain's model, the first demo
+its first demonstration) and random domains
+(``random_domains.random_state_domain``: a random model of n actions with
+STRIPS facts and precedences; the first demo a uniform valid plan).
+
+Writes ``benchmarks/results/active_domain.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import statistics
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent))
+
+from random_domains import random_state_domain
+
+from templan import TEM, load_domain, parse
+from templan.active import TeachingSession
+from templan.domain import Domain
+
+from harness import machine, write_csv
+
+
+def _over(domain: Domain, model: TEM) -> Domain:
+    """The domain's preconditions over another model."""
+    return Domain(
+        name=domain.name,
+        model=model,
+        actions=domain.actions,
+        initial=tuple(domain.initial),
+        goal=tuple(domain.goal),
+    )
+
+
+def teach(task: Domain, first: tuple[str, ...], *, use_domain: bool) -> dict[str, float]:
+    """One session against `task`; its questions, wrong proposals and final model."""
+    target = task.model
+    loose = _over(task, parse("[" + " ".join(task.actions) + "]"))  # preconditions only
+    session = TeachingSession(list(first), domain=task if use_domain else None)
+    proposed_invalid = 0
+    t0 = time.perf_counter()
+    while not session.done:
+        question = session.propose()
+        if question is None:
+            break
+        plan = list(question.plan)
+        keeps = loose.validate(plan).ok
+        if use_domain and not keeps:
+            proposed_invalid += 1
+        session.answer(keeps and target.accepts(plan))
+    seconds = time.perf_counter() - t0
+    return {
+        "questions": session.questions_asked,
+        "proposed_invalid": proposed_invalid,
+        "seconds": seconds,
+        "model": session.model,  # type: ignore[dict-item]
+    }
+
+
+def same_valid_plans(task: Domain, model: TEM) -> bool:
+    """Whether `model` has the same valid plans as the task under its preconditions."""
+    mine = _over(task, model)
+    count = mine.count()
+    if count != task.count():
+        return False
+    return count > 5000 or set(mine.plans()) == set(task.plans())
+
+
+def run_case(kind: str, task: Domain, first: tuple[str, ...]) -> dict[str, object]:
+    plain = teach(task, first, use_domain=False)
+    with_domain = teach(task, first, use_domain=True)
+    return {
+        "case": kind,
+        "actions": len(task.actions),
+        "valid_plans": task.count(),
+        "questions_plain": plain["questions"],
+        "reached_plain": _over(task, plain["model"]).count(),  # type: ignore[arg-type]
+        "questions_domain": with_domain["questions"],
+        "invalid_proposed": with_domain["proposed_invalid"],
+        "same_valid_plans": same_valid_plans(task, with_domain["model"]),  # type: ignore[arg-type]
+        "seconds_plain": round(plain["seconds"], 3),
+        "seconds_domain": round(with_domain["seconds"], 3),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10, help="random domains per size")
+    parser.add_argument(
+        "--domains",
+        default="bookshelf_assembly,pcr_setup,table_setting,tea,warehouse_picking,robot_kitting",
+        help="shipped domains to teach (comma-separated)",
+    )
+    parser.add_argument("--sizes", default="10,20,30", help="actions of the random domains")
+    args = parser.parse_args(argv)
+    print(machine())
+    rows: list[dict[str, object]] = []
+    for path in sorted(
+        p
+        for p in (HERE.parent / "domains").glob("*/domain.yaml")
+        if p.parent.name in args.domains.split(",")
+    ):
+        task = load_domain(path)
+        rows.append(run_case(path.parent.name, task, task.demonstrations[0]))
+        print(_line(rows[-1]), flush=True)
+    for n in (int(s) for s in args.sizes.split(",")):
+        group = []
+        for seed in range(args.seeds):
+            rng = random.Random(1000 * n + seed)
+            task = random_state_domain(n, rng)
+            first = task.sample(rng)
+            group.append(run_case(f"random {n}, seed {seed}", task, first))
+        rows.extend(group)
+        plain = [int(r["questions_plain"]) for r in group]  # type: ignore[call-overload]
+        dom = [int(r["questions_domain"]) for r in group]  # type: ignore[call-overload]
+        ratio = statistics.median(d / p for d, p in zip(dom, plain) if p)
+        invalid = sum(int(r["invalid_proposed"]) for r in group)  # type: ignore[call-overload]
+        exact = sum(bool(r["same_valid_plans"]) for r in group)
+        reached = sum(r["reached_plain"] == r["valid_plans"] for r in group)
+        print(
+            f"random {n:3d} ({args.seeds} domains): questions median {statistics.median(plain):g}"
+            f" without the domain, {statistics.median(dom):g} with it (median ratio {ratio:.2f});"
+            f" invalid proposals {invalid}; exact with the domain {exact}/{len(group)},"
+            f" without it {reached}/{len(group)}",
+            flush=True,
+        )
+    header = list(rows[0])
+    write_csv("active_domain", header, [[r[h] for h in header] for r in rows])
+    bad = [r for r in rows if not r["same_valid_plans"] or r["invalid_proposed"]]
+    if bad:
+        print(
+            f"FAILED: {len(bad)} sessions with the domain ended elsewhere"
+            " or proposed an invalid plan"
+        )
+        return 1
+    return 0
+
+
+def _line(row: dict[str, object]) -> str:
+    return (
+        f"{row['case']:20} {row['actions']:3} actions, {row['valid_plans']:>5} valid plans:"
+        f" {row['questions_plain']:4} questions without the domain, {row['questions_domain']:4}"
+        f" with it; invalid proposals {row['invalid_proposed']}; task's valid plans reached"
+        f" without the domain {row['reached_plain']}, with it {row['same_valid_plans']};"
+        f" {row['seconds_plain']} s / {row['seconds_domain']} s"
+    )
+
+
+if __name__ == "__main__":
+    sys.exit(main())
