@@ -13,6 +13,11 @@
    worst of 20.  Then, for each, a planner walk (valid_next + step) and a
    uniform sample, and how the counter scales on random domains with no
    model at all (every order of the actions: exponential for any counter).
+0b. ``Domain.teaching_set()`` on the shipped domains, the two domains above
+   and random 30- and 60-action domains: demos, the lower bound (the fewest
+   demos of the model without preconditions), whether the size is proven
+   minimal, the groups valid demos cannot show, and the time; every demo is
+   checked valid and the demos checked to teach ``result.model``.
 
 1. TESTER (the thesis' Chapter 5 target, 125 actions) with 40 random
    precedences, all consistent with one plan of the model (so the domain
@@ -35,6 +40,7 @@ from __future__ import annotations
 
 import random
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -180,6 +186,57 @@ def targets(quick: bool, rows: list[list[object]]) -> None:
         rows.append([f"no model: random state domain: count ({text.strip()})", n, "", "", ""])
 
 
+def teaching(quick: bool, rows: list[list[object]]) -> None:
+    """Section 0b: Domain.teaching_set() on the issue's domains and on random ones."""
+    import time
+
+    print("\n0b. Teaching under preconditions: Domain.teaching_set() (fresh domain, one run)")
+    print(
+        f"   {'domain':44s} {'demos':>5s} {'bound':>5s} {'minimal':>8s} {'unshown':>7s}"
+        f" {'seconds':>8s}"
+    )
+    cases: list[tuple[str, Callable[[], Domain]]] = []
+    for path in sorted((ROOT / "domains").glob("*/domain.yaml")):
+        cases.append((path.parent.name, lambda p=path: load_domain(p)))
+    for label, spec in [
+        ("robot_kitting, no demonstrations", kitting_spec()),
+        ("15 pick/place pairs, one gripper", pick_place_spec(15)),
+    ] + [
+        (f"random {n} actions, seed {seed}", random_state_spec(n, random.Random(seed)))
+        for n in (30, 60)
+        for seed in range(3 if quick else 10)
+    ]:
+        cases.append((label, lambda s=spec: Domain.from_dict(s)))
+    times: dict[str, list[float]] = {}
+    at_bound: dict[str, list[bool]] = {}
+    for label, make in cases:
+        domain = make()
+        start = time.perf_counter()
+        demos = domain.teaching_set()
+        seconds = time.perf_counter() - start
+        assert all(domain.validate(d) for d in demos), label
+        assert templan.learn([list(d) for d in demos]) == demos.model, label
+        bound = len(demos.model.teaching_set())  # the fewest demos without preconditions
+        group = label.split(",")[0] if label.startswith("random") else label
+        times.setdefault(group, []).append(seconds)
+        at_bound.setdefault(group, []).append(len(demos) == bound)
+        rows.append(
+            [f"teaching: {label}: {len(demos)} demos (bound {bound})", len(domain.actions), seconds]
+            + ["", ""]
+        )
+        if not label.startswith("random"):
+            print(
+                f"   {label:44s} {len(demos):5d} {bound:5d} {demos.minimal!s:>8s}"
+                f" {len(demos.unshown):7d} {seconds:8.3f}"
+            )
+    for group in (g for g in times if g.startswith("random")):
+        ts = times[group]
+        print(
+            f"   {group + f' ({len(ts)} domains)':44s} at the bound"
+            f" {sum(at_bound[group])}/{len(ts)}, {min(ts):.3f}-{max(ts):.3f} s"
+        )
+
+
 def main() -> None:
     quick = "--quick" in sys.argv
     rows: list[list[object]] = []
@@ -191,6 +248,7 @@ def main() -> None:
 
     print(machine())
     targets(quick, rows)
+    teaching(quick, rows)
     if "--targets" in sys.argv:
         path = write_csv("domain_targets", ["operation", "n", "min_s", "median_s", "max_s"], rows)
         print(f"wrote {path}")

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import itertools
 import random
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -595,19 +595,52 @@ def _next_demo(
         sub = _with_model(domain, _fix_orders(tree, fixed))._engine()
         return sub if sub.count(budget) else None
 
-    everything = {v: options[0] for v, options in wishes}
-    sub = feasible(everything) if wishes else None
+    fixed, sub = _grant(wishes, feasible)
     if sub is None:
-        fixed: dict[int, list[int]] = {}
-        for v, choices in wishes:
-            for chosen in choices:
-                trial = {**fixed, v: chosen}
-                if feasible(trial) is not None:
-                    fixed = trial
-                    break
         sub = feasible(fixed)
         assert sub is not None  # the empty wish list leaves the target's valid plans
     return _apart(sub, demos, rng, budget)
+
+
+def _grant(
+    wishes: Sequence[tuple[int, list[list[int]]]],
+    feasible: Callable[[dict[int, list[int]]], _Engine | None],
+) -> tuple[dict[int, list[int]], _Engine | None]:
+    """Grant `wishes` in their order while a valid plan keeps every granted one.
+
+    The result is what granting the wishes one at a time gives (each wish
+    its first feasible option, in order), found by halves: a run of wishes
+    whose first options are feasible together is granted with one count, so
+    a few conflicting wishes among many cost O(conflicts * log(wishes))
+    counts instead of one per wish.  Returns the granted orders and the
+    engine of the last feasible check (None when it is not known).
+    """
+    fixed: dict[int, list[int]] = {}
+    last: _Engine | None = None
+    # A stack of runs (lo, hi) of wishes still to grant, leftmost on top.
+    stack = [(0, len(wishes))]
+    while stack:
+        lo, hi = stack.pop()
+        if lo >= hi:
+            continue
+        trial = {**fixed, **{v: options[0] for v, options in wishes[lo:hi]}}
+        sub = feasible(trial)
+        if sub is not None:
+            fixed, last = trial, sub
+            continue
+        if hi - lo > 1:
+            mid = (lo + hi) // 2
+            stack.append((mid, hi))
+            stack.append((lo, mid))
+            continue
+        v, options = wishes[lo]
+        for chosen in options[1:]:
+            trial = {**fixed, v: chosen}
+            sub = feasible(trial)
+            if sub is not None:
+                fixed, last = trial, sub
+                break
+    return fixed, last  # `last` is always the engine of `fixed` (both change together)
 
 
 # -- groups that cannot be shown ------------------------------------------------------------
