@@ -1,19 +1,42 @@
-"""Active teaching against hidden targets: questions needed, beside random demos.
+"""Active teaching against a person simulated from a hidden target (issue 19's targets).
 
-For TESTER (``../shared/data/tester_demos.txt``) and for random models of
-several sizes, a :class:`templan.active.TeachingSession` answers its own
-questions with the target (``target.accepts(plan)``) until it is done; the
-script records the questions, how many were valid, and how many actions a
-person had to look at (the changed part of each plan).  Beside it, the
-random-demo protocol of the thesis' Chapter 5: demos drawn from the target
-until the learned model equals it, either by lazy traversal (uniform among
-the valid next actions at every step, the thesis' protocol) or uniformly
-over all plans (``model.sample``).  A question costs one yes/no answer; a
-demo costs n actions.
+The person knows a hidden target model and nothing else: asked a yes/no
+question about a plan, they answer ``target.accepts(plan)`` (with a domain:
+and the plan keeps the preconditions); asked for a demonstration, they
+perform one drawn by lazy traversal of the target (uniform among the valid
+next actions at every step: the thesis' Chapter 5 person; with a domain,
+uniform among the valid plans).  A session costs the person 1 per answer
+and n per demonstration, the first one included (``session.cost``).
 
-Run ``python benchmarks/bench_active.py`` (about a minute) or with
-``--experiments 1000`` for the thesis' 1000 experiments per protocol.
-Writes ``benchmarks/results/active.csv``.
+The passive reference is the Chapter 5 protocol with the same person:
+demos drawn until the learned model equals the target, times n.
+
+Sections (each prints its figures and writes ``benchmarks/results/active_*.csv``):
+
+(a) ``tester``: TESTER (``templan/data/tester_demos.txt``) from one demo of
+    the person, `--tester-runs` sessions: mean cost against the corrected
+    passive cost (13.1 demos x 125 = 1,638 actions, measured here again)
+    and the floor (one demo + one "no" per minimal generalisation of the
+    target = 125 + 180 = 305).
+(b) ``random``: random targets (``benchmarks/random_models.py``) of 20 to
+    125 actions, from one demo: cost against the passive cost of the same
+    target (mean over `--passive-runs` experiments), whether every session
+    ends at exactly the target, and the time of every question
+    (``propose()`` + ``answer()``), median and max per n and by position in
+    the session; a long questions-only session on TESTER shows that the
+    time per question does not grow with the number of questions asked.
+(c) ``wrong``: one wrong answer, at a question drawn uniformly among the
+    questions of the truthful session: how many sessions end at a wrong
+    model, and how many found the wrong answer (a :class:`Conflict`).
+(d) ``domain``: with a domain (the shipped ones, and random domains of
+    ``benchmarks/random_domains.py`` whose model is the target), every
+    proposed plan keeps the preconditions and the session ends with the
+    target's valid plans; questions with and without the domain.  Also the
+    share of ``suggest_demos`` plans that are valid (deprecated).
+
+Run ``python benchmarks/bench_active.py`` (a few minutes on 2 shared
+cores); ``--sections tester,wrong`` runs some of them.  The targets are
+drawn from ``--seed`` (independent checks: another seed).
 """
 
 from __future__ import annotations
@@ -23,238 +46,455 @@ import random
 import statistics
 import sys
 import time
-from collections.abc import Sequence
+import warnings
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 
-from templan import TEM, learn
-from templan.active import TeachingSession, confirmation_questions
+from random_domains import random_state_domain
+
+from templan import TEM, learn, parse
+from templan.active import DemoRequest, TeachingSession, confirmation_questions, suggest_demos
+from templan.experiment import lazy_sample
+from templan.experiment import run as chapter5
 
 from harness import machine, write_csv
-from random_models import random_tem
+from random_models import random_tem, tree_shape
 
-TESTER = HERE.parent.parent / "shared" / "data" / "tester_demos.txt"
+TESTER = HERE.parent / "templan" / "data" / "tester_demos.txt"
+DOMAINS = HERE.parent / "domains"
 
 
-def session_cost(target: TEM, start: TEM) -> dict[str, float]:
-    """Run a session against `target` from `start`; return its counts and time."""
-    t0 = time.perf_counter()
-    session = TeachingSession(start)
-    inspected = 0
-    while True:
-        question = session.propose()
-        if question is None:
+class Person:
+    """The teacher: answers from a hidden target, performs demos of it.
+
+    `wrong_at` (a question number) gets the wrong answer.
+    """
+
+    def __init__(
+        self,
+        target: TEM,
+        rng: random.Random,
+        *,
+        domain: Any = None,
+        wrong_at: int | None = None,
+    ):
+        self.target = target
+        self.rng = rng
+        self.domain = domain
+        self.free = None if domain is None else _free(domain)
+        self.wrong_at = wrong_at
+
+    def demo(self) -> tuple[str, ...]:
+        if self.domain is not None:
+            return tuple(self.domain.sample(self.rng))
+        return lazy_sample(self.target, self.rng)
+
+    def judge(self, number: int, plan: Sequence[str]) -> bool:
+        valid = self.target.accepts(plan)
+        if self.free is not None:
+            valid = valid and self.free.accepts(plan)
+        if number == self.wrong_at:
+            valid = not valid
+        return valid
+
+
+def _free(domain: Any) -> Any:
+    """The domain's preconditions alone (over a model allowing every order)."""
+    from templan.active import _with_model
+
+    return _with_model(domain, parse("[" + " ".join(domain.model.actions) + "]"))
+
+
+def teach(
+    session: TeachingSession,
+    person: Person,
+    *,
+    times: list[float] | None = None,
+    check: Callable[[Sequence[str]], None] | None = None,
+    cap: int = 200_000,
+) -> TeachingSession:
+    """Run `session` with `person` until it is done (or `cap` questions)."""
+    clock = time.perf_counter
+    while session.questions_asked < cap:
+        t0 = clock()
+        item = session.propose()
+        if item is None:
             break
-        inspected += question.span[1] - question.span[0] + 1
-        session.answer(target.accepts(question.plan))
-    seconds = time.perf_counter() - t0
-    assert session.model == target
-    valid = sum(1 for _, ok in session.history if ok)
-    return {
-        "questions": session.questions_asked,
-        "valid": valid,
-        "invalid": session.questions_asked - valid,
-        "inspected": inspected,
-        "floor": confirmation_questions(target),
-        "seconds": seconds,
-    }
+        if isinstance(item, DemoRequest):
+            session.add_demo(person.demo())
+            continue
+        if check is not None:
+            check(item.plan)
+        session.answer(person.judge(item.number, item.plan))
+        if times is not None:
+            times.append(clock() - t0)
+    return session
 
 
-def lazy_demo(target: TEM, rng: random.Random) -> tuple[str, ...]:
-    """A plan drawn by lazy traversal: uniform among the valid next actions at every step."""
-    ex = target.executor()
-    while not ex.done:
-        ex.step(rng.choice(ex.valid_next()))
-    return ex.prefix
-
-
-def demos_needed(target: TEM, rng: random.Random, protocol: str, cap: int = 100_000) -> int:
-    """Chapter 5: draw demos from `target` until the learned model equals it."""
-    draw = (lambda: lazy_demo(target, rng)) if protocol == "lazy" else (lambda: target.sample(rng))
+def passive_demos(target: TEM, rng: random.Random, cap: int = 100_000) -> int:
+    """Chapter 5: demos drawn by lazy traversal until the learned model equals `target`."""
     model = TEM()
     for count in range(1, cap + 1):
-        model.add(draw())
+        model.add(lazy_sample(target, rng))
         if model == target:
             return count
     raise RuntimeError("the protocol did not converge")  # pragma: no cover
 
 
-def summary(values: Sequence[float]) -> tuple[float, float, float, float, float]:
-    return (
-        statistics.mean(values),
-        statistics.pstdev(values),
-        statistics.median(values),
-        min(values),
-        max(values),
+def _q(values: Sequence[float], share: float) -> float:
+    s = sorted(values)
+    return s[min(len(s) - 1, int(share * len(s)))]
+
+
+# -- (a) TESTER --------------------------------------------------------------------------
+def section_tester(args: argparse.Namespace) -> dict[str, float]:
+    demos = [line.split() for line in TESTER.read_text().splitlines() if line.strip()]
+    tester = learn(demos)
+    n = len(tester.actions)
+    floor = n + confirmation_questions(tester)
+    passive = chapter5(tester, runs=args.passive_tester, seed=args.seed, protocol="lazy")
+    passive_cost = passive.mean * n
+    print(f"(a) TESTER, n = {n}, from one demo of the person, {args.tester_runs} sessions")
+    print(
+        f"  passive (Chapter 5, lazy, {args.passive_tester} runs): {passive.mean:.2f} demos"
+        f" = {passive_cost:.0f} actions; target 35% = {0.35 * passive_cost:.0f};"
+        f" corrected exact 13.10 x 125 = 1638, 35% = 573; floor {floor}"
     )
+    rows = []
+    costs = []
+    print(
+        f"  {'run':>4} {'cost':>6} {'demos':>6} {'answers':>8} {'valid':>6} {'exact':>6} {'s':>6}"
+    )
+    for run in range(args.tester_runs):
+        rng = random.Random(args.seed * 1000 + run)
+        person = Person(tester, rng)
+        t0 = time.perf_counter()
+        session = TeachingSession(person.demo(), ask_for_demos=True)
+        teach(session, person)
+        seconds = time.perf_counter() - t0
+        valid = sum(1 for _, ok in session.history if ok)
+        exact = session.model == tester
+        costs.append(session.cost)
+        rows.append(
+            [
+                run,
+                session.cost,
+                session.demos_shown,
+                session.questions_asked,
+                valid,
+                exact,
+                round(seconds, 3),
+            ]
+        )
+        print(
+            f"  {run:4d} {session.cost:6d} {session.demos_shown:6d} {session.questions_asked:8d}"
+            f" {valid:6d} {exact!s:>6} {seconds:6.2f}"
+        )
+    mean = statistics.mean(costs)
+    print(
+        f"  cost mean {mean:.1f} (min {min(costs)}, median {statistics.median(costs)},"
+        f" max {max(costs)}) = {mean / passive_cost:.1%} of passive; target < 573"
+        f" {'MET' if mean < 573 else 'MISSED'}"
+    )
+    write_csv(
+        "active_tester",
+        ["run", "cost", "demos", "answers", "valid", "exact", "seconds"],
+        rows
+        + [["passive_demos_mean", round(passive.mean, 3), "", "", "", "", ""]]
+        + [["floor", floor, 1, floor - n, "", "", ""]],
+    )
+    return {"mean": mean, "passive": passive_cost}
+
+
+# -- (b) random targets --------------------------------------------------------------------
+def section_random(args: argparse.Namespace) -> None:
+    sizes = [int(x) for x in args.sizes.split(",")]
+    print(
+        f"(b) random targets, {args.targets} per size, from one demo;"
+        f" passive = mean of {args.passive_runs} Chapter 5 runs on the same target, x n"
+    )
+    print(
+        f"  {'n':>4} {'cost med':>8} {'passive med':>11} {'ratio med':>9} {'ratio max':>9}"
+        f" {'exact':>6} {'answers':>8} {'ms/q med':>8} {'ms/q max':>8} {'early':>6} {'late':>6}"
+    )
+    rows = []
+    all_ratios = []
+    all_exact = 0
+    total = 0
+    for size in sizes:
+        ratios, costs, passives, exact, times, asked = [], [], [], 0, [], []
+        early, late = [], []
+        for t in range(args.targets):
+            rng = random.Random(args.seed * 7919 + size * 101 + t)
+            target = random_tem(size, rng=rng)
+            passive = statistics.mean(passive_demos(target, rng) for _ in range(args.passive_runs))
+            person = Person(target, rng)
+            mine: list[float] = []
+            session = TeachingSession(person.demo(), ask_for_demos=True)
+            teach(session, person, times=mine)
+            exact += session.model == target
+            asked.append(session.questions_asked)
+            costs.append(session.cost)
+            passives.append(passive * size)
+            ratios.append(session.cost / (passive * size))
+            times.extend(mine)
+            if len(mine) >= 20:
+                k = len(mine) // 10
+                early.append(statistics.median(mine[:k]))
+                late.append(statistics.median(mine[-k:]))
+            depth, _ = tree_shape(target)
+            rows.append(
+                [
+                    size,
+                    t,
+                    depth,
+                    session.cost,
+                    session.demos_shown,
+                    session.questions_asked,
+                    round(passive, 3),
+                    round(passive * size, 1),
+                    round(ratios[-1], 3),
+                    session.model == target,
+                    round(1000 * statistics.median(mine), 3) if mine else "",
+                    round(1000 * max(mine), 3) if mine else "",
+                ]
+            )
+        all_ratios.extend(ratios)
+        all_exact += exact
+        total += len(ratios)
+        med = statistics.median
+        print(
+            f"  {size:4d} {med(costs):8.0f} {med(passives):11.0f} {med(ratios):9.2f}"
+            f" {max(ratios):9.2f} {exact:3d}/{len(ratios):<2d} {med(asked):8.0f}"
+            f" {1000 * med(times):8.2f} {1000 * max(times):8.1f}"
+            f" {1000 * med(early) if early else 0:6.2f} {1000 * med(late) if late else 0:6.2f}"
+        )
+    print(
+        f"  all sizes: median cost/passive {statistics.median(all_ratios):.2f}"
+        f" (target < 0.5 {'MET' if statistics.median(all_ratios) < 0.5 else 'MISSED'}),"
+        f" exact {all_exact}/{total}"
+    )
+    print("  (early/late: median ms per question over the first and last tenth of each session)")
+    write_csv(
+        "active_random",
+        [
+            "n",
+            "target",
+            "depth",
+            "cost",
+            "demos",
+            "answers",
+            "passive_demos",
+            "passive_cost",
+            "ratio",
+            "exact",
+            "ms_per_question_median",
+            "ms_per_question_max",
+        ],
+        rows,
+    )
+    # A long session: questions only, TESTER from one demo.
+    demos = [line.split() for line in TESTER.read_text().splitlines() if line.strip()]
+    tester = learn(demos)
+    person = Person(tester, random.Random(args.seed))
+    times: list[float] = []
+    session = TeachingSession(demos[0])
+    teach(session, person, times=times, cap=args.long)
+    window = max(1, len(times) // 8)
+    print(
+        f"  long session (TESTER from demo 1, questions only): {len(times)} questions,"
+        f" exact {session.model == tester}; median ms per question by window of {window}:"
+    )
+    cells = []
+    for i in range(0, len(times) - window + 1, window):
+        part = times[i : i + window]
+        cells.append((i + 1, 1000 * statistics.median(part), 1000 * max(part)))
+    print("   " + "  ".join(f"{a}-: {m:.2f} (max {x:.1f})" for a, m, x in cells))
+    write_csv(
+        "active_long",
+        ["from_question", "ms_median", "ms_max"],
+        [[a, round(m, 3), round(x, 3)] for a, m, x in cells],
+    )
+
+
+# -- (c) one wrong answer -------------------------------------------------------------------
+def section_wrong(args: argparse.Namespace) -> None:
+    print(
+        f"(c) one wrong answer at a random question, {args.wrong} sessions (random targets 20-125)"
+    )
+    rows = []
+    wrong_end = detected = 0
+    extra = []
+    for t in range(args.wrong):
+        rng = random.Random(args.seed * 31337 + t)
+        size = rng.randint(20, 125)
+        target = random_tem(size, rng=rng)
+        first = lazy_sample(target, rng)
+        state = rng.getstate()
+        truthful = teach(TeachingSession(first, ask_for_demos=True), Person(target, rng))
+        numbers = [q.number for q, _ in truthful.history]
+        at = rng.choice(numbers)
+        rng.setstate(state)  # the same demos, up to the wrong answer
+        person = Person(target, rng, wrong_at=at)
+        session = teach(TeachingSession(first, ask_for_demos=True), person, cap=50_000)
+        ok = session.model == target
+        wrong_end += not ok
+        detected += bool(session.conflicts)
+        extra.append(session.cost - truthful.cost)
+        rows.append(
+            [
+                t,
+                size,
+                at,
+                len(numbers),
+                truthful.cost,
+                session.cost,
+                len(session.conflicts),
+                session.conflicts[0].resolution if session.conflicts else "",
+                ok,
+            ]
+        )
+    print(
+        f"  wrong final model: {wrong_end} of {args.wrong} (target <= 1 in 20:"
+        f" {'MET' if wrong_end * 20 <= args.wrong else 'MISSED'});"
+        f" a Conflict found in {detected}; extra cost median {statistics.median(extra):.0f}"
+    )
+    write_csv(
+        "active_wrong",
+        [
+            "session",
+            "n",
+            "wrong_at",
+            "questions_truthful",
+            "cost_truthful",
+            "cost",
+            "conflicts",
+            "resolution",
+            "exact",
+        ],
+        rows,
+    )
+
+
+# -- (d) domains ------------------------------------------------------------------------------
+def section_domain(args: argparse.Namespace) -> None:
+    from templan import load_domain
+    from templan.active import _with_model
+
+    print("(d) with a domain: every proposed plan keeps the preconditions")
+    rows = []
+    cases: list[tuple[str, Any]] = []
+    for path in sorted(DOMAINS.glob("*/domain.yaml")):
+        cases.append((path.parent.name, load_domain(path)))
+    for t in range(args.domains):
+        rng = random.Random(args.seed * 4242 + t)
+        size = rng.choice([8, 12, 16, 20, 30])
+        cases.append((f"random_{size}_{t}", random_state_domain(size, rng)))
+    print(
+        f"  {'domain':22} {'n':>4} {'q with':>7} {'q without':>9} {'bad plans':>9}"
+        f" {'ends right':>10} {'s':>6}"
+    )
+    total_bad = total_wrong = 0
+    for name, domain in cases:
+        target = domain.model
+        rng = random.Random(args.seed)
+        person = Person(target, rng, domain=domain)
+        free = person.free
+        bad = 0
+
+        def check(plan: Sequence[str]) -> None:
+            nonlocal bad
+            bad += not free.accepts(plan)
+
+        first = domain.demonstrations[0] if domain.demonstrations else person.demo()
+        t0 = time.perf_counter()
+        session = TeachingSession(first, domain=domain, ask_for_demos=True)
+        teach(session, person, check=check, cap=20_000)
+        seconds = time.perf_counter() - t0
+        final = session.model
+        inside = all(target.accepts(p) for p in final.teaching_set())
+        right = inside and _with_model(domain, final).count() == domain.count()
+        without = teach(
+            TeachingSession(first), Person(target, random.Random(args.seed), domain=domain)
+        )
+        total_bad += bad
+        total_wrong += not right
+        rows.append(
+            [
+                name,
+                len(target.actions),
+                session.questions_asked,
+                without.questions_asked,
+                bad,
+                right,
+                round(seconds, 3),
+            ]
+        )
+        print(
+            f"  {name:22} {len(target.actions):4d} {session.questions_asked:7d}"
+            f" {without.questions_asked:9d} {bad:9d} {right!s:>10} {seconds:6.2f}"
+        )
+    print(
+        f"  plans breaking the preconditions: {total_bad}; sessions not ending right: {total_wrong}"
+    )
+    # suggest_demos (deprecated): how many of its plans are valid ways to do TESTER?
+    demos = [line.split() for line in TESTER.read_text().splitlines() if line.strip()]
+    tester = learn(demos)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        plans = suggest_demos(learn([demos[0]]), 20)
+    valid = sum(tester.accepts(p) for p in plans)
+    print(
+        f"  suggest_demos (deprecated) for TESTER from demo 1: {valid} of {len(plans)} plans valid;"
+        " demo requests are performed by the person, so valid by construction"
+    )
+    rows.append(["suggest_demos TESTER", len(tester.actions), len(plans), valid, "", "", ""])
+    write_csv(
+        "active_domain",
+        [
+            "domain",
+            "n",
+            "questions_with",
+            "questions_without",
+            "bad_plans",
+            "ends_right",
+            "seconds",
+        ],
+        rows,
+    )
+
+
+SECTIONS: dict[str, Callable[[argparse.Namespace], Any]] = {
+    "tester": section_tester,
+    "random": section_random,
+    "wrong": section_wrong,
+    "domain": section_domain,
+}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--experiments", type=int, default=200, help="random-demo runs per case")
-    parser.add_argument("--seeds", type=int, default=20, help="random models per size")
-    parser.add_argument("--sizes", default="5,10,20,40", help="sizes of the random models")
+    parser.add_argument("--sections", default=",".join(SECTIONS), help="which sections to run")
+    parser.add_argument("--seed", type=int, default=19, help="seed of the targets and people")
+    parser.add_argument("--tester-runs", type=int, default=20, help="TESTER sessions")
+    parser.add_argument("--passive-tester", type=int, default=1000, help="Chapter 5 runs on TESTER")
+    parser.add_argument("--sizes", default="20,40,60,80,100,125", help="random target sizes")
+    parser.add_argument("--targets", type=int, default=20, help="random targets per size")
+    parser.add_argument("--passive-runs", type=int, default=20, help="Chapter 5 runs per target")
+    parser.add_argument("--long", type=int, default=8000, help="questions of the long session")
+    parser.add_argument("--wrong", type=int, default=40, help="sessions with a wrong answer")
+    parser.add_argument("--domains", type=int, default=10, help="random domains")
     args = parser.parse_args()
-    rows: list[list[object]] = []
-    header = [
-        "case",
-        "start",
-        "n",
-        "runs",
-        "questions_mean",
-        "questions_median",
-        "questions_max",
-        "valid_mean",
-        "floor_mean",
-        "inspected_mean",
-        "session_seconds_mean",
-        "lazy_demos_mean",
-        "lazy_demos_std",
-        "lazy_demos_median",
-        "lazy_demos_min",
-        "lazy_demos_max",
-        "uniform_demos_mean",
-        "uniform_demos_median",
-    ]
     print(machine())
-
-    # -- TESTER ---------------------------------------------------------------------------
-    demos = [line.split() for line in TESTER.read_text().splitlines() if line.strip()]
-    tester = learn(demos)
-    n = len(tester.actions)
-    rng = random.Random(2014)
-    lazy = [demos_needed(tester, rng, "lazy") for _ in range(args.experiments)]
-    uniform = [demos_needed(tester, rng, "uniform") for _ in range(args.experiments)]
-    lz, un = summary(lazy), summary(uniform)
-    print(f"TESTER, n = {n}, {args.experiments} random-demo experiments per protocol")
-    print(
-        f"  lazy traversal: demos mean {lz[0]:.2f} std {lz[1]:.2f} median {lz[2]:.0f} "
-        f"min {lz[3]:.0f} max {lz[4]:.0f} -> {lz[0] * n:.0f} actions on average"
-    )
-    print(
-        f"  uniform plans:  demos mean {un[0]:.2f} std {un[1]:.2f} median {un[2]:.0f} "
-        f"min {un[3]:.0f} max {un[4]:.0f} -> {un[0] * n:.0f} actions on average"
-    )
-    starts = {
-        "demo 1": [0],
-        "demo 2": [1],
-        "demo 3": [2],
-        "demos 1+2": [0, 1],
-        "demos 1+3": [0, 2],
-        "demos 2+3": [1, 2],
-        "demos 1+2+3": [0, 1, 2],
-    }
-    print(f"  {'start':12} {'questions':>9} {'valid':>6} {'floor':>6} {'inspected':>10} {'s':>6}")
-    for name, which in starts.items():
-        cost = session_cost(tester, learn([demos[i] for i in which]))
-        print(
-            f"  {name:12} {cost['questions']:9d} {cost['valid']:6d} {cost['floor']:6d} "
-            f"{cost['inspected']:10d} {cost['seconds']:6.1f}"
-        )
-        rows.append(
-            [
-                "TESTER",
-                name,
-                n,
-                1,
-                cost["questions"],
-                cost["questions"],
-                cost["questions"],
-                cost["valid"],
-                cost["floor"],
-                cost["inspected"],
-                round(cost["seconds"], 3),
-                round(lz[0], 3),
-                round(lz[1], 3),
-                lz[2],
-                lz[3],
-                lz[4],
-                round(un[0], 3),
-                un[2],
-            ]
-        )
-
-    print(f"  from k random demos (lazy traversal), {args.seeds // 2} draws each")
-    print(f"  {'k':>3} {'q mean':>8} {'median':>7} {'min':>6} {'max':>6} {'actions':>8}")
-    for k in (1, 2, 3, 4):
-        costs = []
-        for seed in range(args.seeds // 2):
-            r = random.Random(1000 + seed)
-            start = learn([lazy_demo(tester, r) for _ in range(k)])
-            costs.append(session_cost(tester, start))
-        qs = [c["questions"] for c in costs]
-        rows.append(
-            [
-                "TESTER",
-                f"{k} random demos",
-                n,
-                len(costs),
-                round(statistics.mean(qs), 1),
-                statistics.median(qs),
-                max(qs),
-                round(statistics.mean(c["valid"] for c in costs), 1),
-                costs[0]["floor"],
-                round(statistics.mean(c["inspected"] for c in costs), 1),
-                round(statistics.mean(c["seconds"] for c in costs), 3),
-                *([""] * 7),
-            ]
-        )
-        print(
-            f"  {k:3d} {statistics.mean(qs):8.1f} {statistics.median(qs):7} {min(qs):6} "
-            f"{max(qs):6} {k * n:8}"
-        )
-
-    # -- random models --------------------------------------------------------------------
-    print(f"random models (benchmarks/random_models.py), {args.seeds} per size, from one demo")
-    print(
-        f"  {'n':>3} {'q mean':>8} {'median':>7} {'max':>6} {'valid':>6} {'floor':>6} "
-        f"{'lazy demos':>11} {'uniform':>8} {'s/session':>10}"
-    )
-    for size in (int(x) for x in args.sizes.split(",")):
-        costs = []
-        lazy_means = []
-        uniform_means = []
-        for seed in range(args.seeds):
-            target = random_tem(size, rng=random.Random(seed))
-            first = target.sample(random.Random(seed))
-            costs.append(session_cost(target, learn([first])))
-            runs = max(1, args.experiments // 10)
-            r = random.Random(seed)
-            lazy_means.append(statistics.mean(demos_needed(target, r, "lazy") for _ in range(runs)))
-            uniform_means.append(
-                statistics.mean(demos_needed(target, r, "uniform") for _ in range(runs))
-            )
-        qs = [c["questions"] for c in costs]
-        row = [
-            "random",
-            "one demo",
-            size,
-            args.seeds,
-            round(statistics.mean(qs), 1),
-            statistics.median(qs),
-            max(qs),
-            round(statistics.mean(c["valid"] for c in costs), 1),
-            round(statistics.mean(c["floor"] for c in costs), 1),
-            round(statistics.mean(c["inspected"] for c in costs), 1),
-            round(statistics.mean(c["seconds"] for c in costs), 3),
-            round(statistics.mean(lazy_means), 2),
-            round(statistics.pstdev(lazy_means), 2),
-            statistics.median(lazy_means),
-            min(lazy_means),
-            max(lazy_means),
-            round(statistics.mean(uniform_means), 2),
-            statistics.median(uniform_means),
-        ]
-        rows.append(row)
-        print(
-            f"  {size:3d} {row[4]:8} {row[5]:7} {row[6]:6} {row[7]:6} {row[8]:6} "
-            f"{row[11]:11} {row[16]:8} {row[10]:10}"
-        )
-    path = write_csv("active", header, rows)
-    print(f"wrote {path}")
+    for name in args.sections.split(","):
+        t0 = time.perf_counter()
+        SECTIONS[name](args)
+        print(f"  [{name}: {time.perf_counter() - t0:.0f} s]")
 
 
 if __name__ == "__main__":

@@ -37,33 +37,31 @@ import heapq
 import itertools
 import math
 import os
+import random
 import sys
 from collections.abc import Iterable, Iterator, Sequence
-from typing import IO, TYPE_CHECKING
+from typing import IO, TYPE_CHECKING, Any
 
-from ._tree import R, S, Tree, U
+from ._tree import CLOSE, LEAF, OPEN, R, S, Tree, U
 from .errors import DemoError, TemplanError
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .domain import Domain
     from .model import TEM
 
 __all__ = [
     "TeachingSession",
     "Question",
+    "DemoRequest",
+    "Conflict",
     "suggest_demos",
     "interactive",
     "question_bound",
     "confirmation_questions",
 ]
 
-# Question order: a candidate's key is the "description length" of the
-# generalisation it tests,
-#   log(number of places for its run) + log(number of ways to cut the run)
-#   + _LENGTH * (run length in children) - _WHOLE * [the run is the whole group],
-# merges first.  Measured on TESTER and random models (benchmarks/bench_active.py).
-_LENGTH = 0.5
-_WHOLE = 4.0
-_PLACE = 0.5
+# Question order: see the prior above _P_WHOLE; dissolving a group into its
+# parent (a merge) comes first, as the most frequent valid generalisation.
 _MERGE_KEY = -1.0
 
 
@@ -180,8 +178,11 @@ class Question:
         The full plan to judge.
     kind : str
         ``"reverse"`` (an s-group run backwards), ``"reorder"`` (some
-        consecutive parts of a group in the opposite order) or ``"split"``
-        (a neighbouring part done in the middle of a group).
+        consecutive parts of a group in the opposite order), ``"split"``
+        (a neighbouring part done in the middle of a group); when the
+        model is being confirmed, ``"confirm"`` (a plan the model accepts:
+        is it really valid?) or ``"recheck"`` (a generalisation ruled out
+        before, asked again with another plan).
     group : str
         The group of the current model the question is about, in notation
         (shortened when long).
@@ -191,7 +192,8 @@ class Question:
         What a valid answer would teach, in plain words.
     span : tuple of int
         First and last position of the plan that differ from the model's
-        first demo (everything outside is unchanged).
+        first demo (everything outside is unchanged); the whole plan for
+        confirming questions and for plans chosen under a domain.
     number : int
         1 for the first question of a session, and so on.
 
@@ -205,7 +207,17 @@ class Question:
     Can <a b c d> also be done backwards (d c b a)?
     """
 
-    __slots__ = ("explanation", "group", "kind", "number", "parts", "plan", "span")
+    __slots__ = (
+        "_key",
+        "_region",
+        "explanation",
+        "group",
+        "kind",
+        "number",
+        "parts",
+        "plan",
+        "span",
+    )
 
     def __init__(
         self,
@@ -224,6 +236,8 @@ class Question:
         self.explanation = explanation
         self.span = span
         self.number = number
+        self._region: tuple[int, int] | None = None
+        self._key = 0.0
 
     def __str__(self) -> str:
         return f"{self.explanation}\n  plan: {' '.join(self.plan)}"
@@ -241,93 +255,175 @@ class Question:
 _Candidate = tuple[str, int, int, int, tuple[int, ...]]
 
 
-def _log_comb(n: int, r: int) -> float:
-    """log C(n, r): exact for small n, via lgamma beyond (deterministic either way)."""
-    if n < 64:
-        return math.log(math.comb(n, r))
-    return math.lgamma(n + 1) - math.lgamma(r + 1) - math.lgamma(n - r + 1)
+# The prior behind the order of the questions.  A generalisation of an
+# s-group is a hidden reversal: a run of its children that is really an
+# r-group, of blocks (that r-group's children).  Without other evidence:
+#
+# * the run is the whole group with chance _P_WHOLE (an r-group seen in one
+#   orientation only is a whole s-group of the model unless its parent is an
+#   s-group), else any shorter run, every length and place alike;
+# * each block is one child of the s-group with chance _P_SINGLE (a leaf,
+#   r- or u-group child), else an s-group of s >= 2 children, s geometric;
+#
+# so a cutting of a run of L children into blocks of sizes s_1..s_m has
+# probability prod p(s_i) / Z_L (Z_L: all cuttings into two or more blocks).
+# A question's key is minus the log of its probability, plus minus the log of
+# the chance that its group hides anything at all (see _node_offsets).
+_P_WHOLE = 0.6
+_P_SINGLE = 0.6
+_C1 = -math.log(_P_SINGLE)  # cost of a one-child block
+# cost of an s-block of t children above t one-child blocks: DELTA_A + DELTA_B * t
+# since p(t) = 0.4 * 0.5^(t-1): -log p(t) - t * C1 = DELTA_A + DELTA_B * t
+_DELTA_A = -math.log(1 - _P_SINGLE) - math.log(2.0)
+_DELTA_B = math.log(2.0) - _C1
 
 
-def _dl_m(L: int, m: int) -> float:
-    """Description length of a cutting of a run of L into m blocks."""
-    return _log_comb(L - 1, m - 1)
+def _p_block(s: int) -> float:
+    return _P_SINGLE if s == 1 else (1 - _P_SINGLE) * 0.5 ** (s - 1)
 
 
-def _dl_j(L: int, j: int) -> float:
-    """Description length of a cutting of a run of L with j blocks longer than one."""
-    if j == 1:
-        count = L * (L - 1) // 2 - 1  # not the single block that is the whole run
-        return math.log(count) if count > 0 else math.inf
-    return _log_comb(L, 2 * j)
+def _log_z(k: int) -> list[float]:
+    """``log Z_L`` for L = 0..k: the mass of the cuttings of a run of L into >= 2 blocks.
+
+    The mass of all cuttings, ``C_L = sum_s p(s) C_{L-s}``, has the rational
+    generating function ``(1 - x/2) / (1 - 1.1 x + 0.1 x^2)``, so
+    ``C_L = 1.1 C_{L-1} - 0.1 C_{L-2}``: O(k).
+    """
+    c = [1.0, _P_SINGLE]
+    for _ in range(2, k + 1):
+        c.append(1.1 * c[-1] - 0.1 * c[-2])
+    out = [0.0] * (k + 1)
+    for L in range(2, k + 1):
+        out[L] = math.log(c[L] - _p_block(L))
+    return out
 
 
-def _key(L: int, dl: float, k: int) -> float:
+def _run_key(L: int, k: int) -> float:
+    """Minus the log of the prior of the run (whole group, or one run of length L)."""
     if k == L:
-        return dl + _LENGTH * L - _WHOLE
-    return dl + _LENGTH * L + _PLACE * math.log(k - L + 1)
+        return -math.log(_P_WHOLE) if k >= 3 else 0.0
+    return -math.log(1 - _P_WHOLE) + math.log(k - 2) + math.log(k - L + 1)
 
 
-_BY_M, _BY_J = 0, 1  # the two descriptions of a cutting (ties go to m)
+def _partitions(total: int, parts: int) -> Iterator[list[int]]:
+    """Every multiset of `parts` sizes >= 2 adding up to `total`, largest first.
+
+    The partitions of ``total - 2 * parts`` into at most `parts` parts (each
+    plus 2), made by the classic iteration that lowers the last part above
+    one and spreads the rest (no recursion).
+    """
+    rest = total - 2 * parts
+    if parts == 0 or rest < 0:
+        if parts == 0 and total == 0:
+            yield []
+        return
+    if rest == 0:
+        yield [2] * parts
+        return
+    a = [rest]
+    while True:
+        if len(a) <= parts:
+            yield [x + 2 for x in a] + [2] * (parts - len(a))
+        ones = 0
+        while a and a[-1] == 1:
+            a.pop()
+            ones += 1
+        if not a:
+            return
+        x = a.pop() - 1
+        spread = ones + 1
+        a.append(x)
+        while spread > x:
+            a.append(x)
+            spread -= x
+        if spread:
+            a.append(spread)
+
+
+def _arrangements(sizes: list[int]) -> Iterator[tuple[int, ...]]:
+    """Every distinct order of the multiset `sizes` (lexicographic)."""
+    a = sorted(sizes)
+    while True:
+        yield tuple(a)
+        i = len(a) - 2
+        while i >= 0 and a[i] >= a[i + 1]:
+            i -= 1
+        if i < 0:
+            return
+        j = len(a) - 1
+        while a[j] <= a[i]:
+            j -= 1
+        a[i], a[j] = a[j], a[i]
+        a[i + 1 :] = reversed(a[i + 1 :])
+
+
+def _cuttings(L: int, log_z: float) -> Iterator[tuple[float, tuple[int, ...]]]:
+    """Every cutting of a run of L children into >= 2 blocks, most probable first.
+
+    Yields ``(key, cuts)``, `cuts` the offsets (1..L-1) where blocks start.
+    A cutting with j blocks of more than one child, of t children in all,
+    costs ``L * C1 + DELTA_A * j + DELTA_B * t + log Z_L``; classes (j, t) are
+    taken cheapest first, lazily.
+    """
+    heap: list[tuple[float, int, int]] = [(0.0, 0, 0)]
+    base = L * _C1 + log_z
+    while heap:
+        extra, j, t = heapq.heappop(heap)
+        if t == 2 * j and 2 * (j + 1) <= L:
+            heapq.heappush(heap, (_DELTA_A * (j + 1) + _DELTA_B * 2 * (j + 1), j + 1, 2 * (j + 1)))
+        if j >= 1 and t + 1 <= L:
+            heapq.heappush(heap, (_DELTA_A * j + _DELTA_B * (t + 1), j, t + 1))
+        if j + L - t < 2:
+            continue  # a single block is no cutting
+        key = base + extra
+        for multi in _partitions(t, j):
+            for order in _arrangements(multi + [1] * (L - t)):
+                cuts = []
+                at = 0
+                for size in order[:-1]:
+                    at += size
+                    cuts.append(at)
+                yield key, tuple(cuts)
 
 
 def _s_group_candidates(v: int, k: int) -> Iterator[tuple[float, _Candidate]]:
     """Every run of v's k children cut into >= 2 blocks, once each, by key.
 
-    A cutting is described either by its number of blocks m (``C(L-1, m-1)``
-    cuttings of a run of L) or by its number j of blocks longer than one
-    (``C(L, 2j)``: choose where they start and end); each cutting comes
-    from the shorter description.  Classes are generated lazily: the key of
-    a class grows with L, except for the whole group (L = k), pushed apart.
+    The key is minus the log of the prior of the run and of the cutting
+    (see the notes above :data:`_P_WHOLE`); runs of the same length share
+    their cuttings' order, and every place of a run comes at once.  Lazy:
+    O(k) to start, then O(L) per candidate.
     """
-    heap: list[tuple[float, int, int, int, int]] = []  # key, L, family, m or j, chain
-    for m in range(2, k + 1):
-        heap.append((_key(k, _dl_m(k, m), k), k, _BY_M, m, 0))
-        if m < k:
-            heap.append((_key(m, _dl_m(m, m), k), m, _BY_M, m, 1))
-    for j in range(1, k // 2 + 1):
-        if _dl_j(k, j) < math.inf:
-            heap.append((_key(k, _dl_j(k, j), k), k, _BY_J, j, 0))
-        start = max(3, 2 * j)
-        if start < k:
-            heap.append((_key(start, _dl_j(start, j), k), start, _BY_J, j, 1))
+    log_z = _log_z(k)
+    heap: list[tuple[float, int, Iterator[tuple[float, tuple[int, ...]]], float, tuple[int, ...]]]
+    heap = []
+    for L in range(2, k + 1):
+        stream = _cuttings(L, log_z[L])
+        first = next(stream, None)
+        if first is not None:
+            run = _run_key(L, k)
+            heap.append((run + first[0], L, stream, run, first[1]))
     heapq.heapify(heap)
     while heap:
-        key, L, fam, x, chain = heapq.heappop(heap)
-        if chain and k > L + 1:
-            dl = _dl_m(L + 1, x) if fam == _BY_M else _dl_j(L + 1, x)
-            heapq.heappush(heap, (_key(L + 1, dl, k), L + 1, fam, x, 1))
-        if fam == _BY_M:
-            own = _dl_m(L, x)
-            for a in range(k - L + 1):
-                for cuts in itertools.combinations(range(1, L), x - 1):
-                    j = 0
-                    prev = 0
-                    for c in (*cuts, L):
-                        if c - prev >= 2:
-                            j += 1
-                        prev = c
-                    if _dl_j(L, j) < own:
-                        continue
-                    yield key, ("A", v, a, a + L - 1, cuts)
+        key, L, stream, run, cuts = heap[0]
+        for a in range(k - L + 1):
+            yield key, ("A", v, a, a + L - 1, cuts)
+        nxt = next(stream, None)
+        if nxt is None:
+            heapq.heappop(heap)
         else:
-            own = _dl_j(L, x)
-            for a in range(k - L + 1):
-                for pts in itertools.combinations(range(L), 2 * x):
-                    if x == 1 and pts == (0, L - 1):
-                        continue
-                    inside: set[int] = set()
-                    for s_, e_ in zip(pts[0::2], pts[1::2]):
-                        inside.update(range(s_ + 1, e_ + 1))
-                    cuts = tuple(c for c in range(1, L) if c not in inside)
-                    if own >= _dl_m(L, len(cuts) + 1):
-                        continue
-                    yield key, ("A", v, a, a + L - 1, cuts)
+            heapq.heapreplace(heap, (run + nxt[0], L, stream, run, nxt[1]))
 
 
 def _r_group_candidates(v: int, k: int) -> Iterator[tuple[float, _Candidate]]:
-    """Every proper run of v's children reversed on its own, by key."""
+    """Every proper run of v's children reversed on its own, by key.
+
+    The key is that of the same run of an s-group cut into one-child
+    blocks: shorter runs first.
+    """
+    log_z = _log_z(k)
     for L in range(2, k):
-        key = _key(L, 0.0, k)
+        key = _run_key(L, k) + L * _C1 + log_z[L]
         for a in range(k - L + 1):
             yield key, ("B", v, a, a + L - 1, tuple(range(1, L)))
 
@@ -395,25 +491,399 @@ class _Witness:
         return out
 
 
-class _Rejected:
-    __slots__ = ("cuts", "hi", "lo", "plan")
+class DemoRequest:
+    """The learner asks the teacher to perform the task once more.
 
-    def __init__(self, key: tuple[int, ...], plan: tuple[str, ...]):
-        self.lo = key[0]
-        self.hi = key[1]
-        self.cuts = frozenset(key[2:])
+    Any valid way of doing the task will do; answer it with
+    :meth:`TeachingSession.add_demo`.  Obtain requests from
+    :meth:`TeachingSession.propose` (sessions made with
+    ``ask_for_demos=True``).
+
+    Attributes
+    ----------
+    number : int
+        1 for the first demo asked for in a session, and so on.
+    cost : int
+        What the demo costs the teacher: the number of actions to perform.
+    explanation : str
+        The request in plain words.
+    kind : str
+        Always ``"demo"`` (questions have other kinds).
+    """
+
+    __slots__ = ("cost", "explanation", "number")
+
+    kind = "demo"
+    plan: tuple[str, ...] = ()
+
+    def __init__(self, number: int, cost: int, explanation: str):
+        self.number = number
+        self.cost = cost
+        self.explanation = explanation
+
+    def __str__(self) -> str:
+        return self.explanation
+
+    def __repr__(self) -> str:
+        return f"<DemoRequest {self.number}: {self.cost} actions>"
+
+
+class Conflict:
+    """Two answers that cannot both be right, and what the session did about it.
+
+    Attributes
+    ----------
+    revisit : int
+        The number of the question whose answer the session doubts.
+    against : int
+        The number of the later question (or ``0`` for a demo) that
+        contradicts it.
+    explanation : str
+        Why the two cannot both be right, in words.
+    resolution : str
+        ``"open"`` while the session is still checking, ``"revised"`` when
+        the answer to `revisit` was changed (the model was rebuilt), or
+        ``"kept"`` when the later answer was found to be the wrong one.
+    """
+
+    __slots__ = ("against", "explanation", "resolution", "revisit")
+
+    def __init__(self, revisit: int, against: int, explanation: str):
+        self.revisit = revisit
+        self.against = against
+        self.explanation = explanation
+        self.resolution = "open"
+
+    def __str__(self) -> str:
+        return f"{self.explanation} ({self.resolution})"
+
+    def __repr__(self) -> str:
+        return f"<Conflict: revisit {self.revisit} (against {self.against}), {self.resolution}>"
+
+
+class _Fact:
+    """One thing the teacher said: a demo, or the answer to a question."""
+
+    __slots__ = ("answered", "number", "plan", "question", "valid")
+
+    def __init__(self, plan: tuple[str, ...], valid: bool, number: int, question: Question | None):
         self.plan = plan
+        self.valid = valid
+        self.answered = valid  # as first given, before any revision
+        self.number = number  # question number, 0 for a demo
+        self.question = question
+
+
+class _Index:
+    """The plans answered invalid, indexed by what they can rule out.
+
+    A plan ``r`` that the model ``M`` rejects lies in a cover ``Y`` of ``M``
+    exactly when ``Y`` is ``learn(M + r)`` (``docs/active.md``).  Write
+    ``N(r)`` for the boundaries between neighbours of the reference order
+    that ``r`` reverses and ``M`` never does.  For a cover that makes a run
+    of an s-group an r-group with block boundaries ``C``, every plan in it
+    and not in ``M`` has ``N(r) = C``, and (for plans that change the
+    reference order only inside one run, as the questions without a domain
+    do) the same first and last moved position as the cover's run when
+    the run is inside the s-group; for every other cover, ``N(r)`` is
+    empty and the groups of ``M`` that ``r`` breaks are exactly the one
+    the cover changes (and, for a dissolved group, its two-child parent).
+    So each candidate looks up a bucket instead of scanning every earlier
+    answer.  ``N`` only shrinks as the model grows, one boundary at a time
+    (O(1) per boundary of each plan over a whole session); the broken
+    groups of the plans with empty ``N`` are recomputed only for the plans
+    that break a group the model just changed.
+    """
+
+    __slots__ = (
+        "broken",
+        "broken_of",
+        "by_boundary",
+        "by_cuts",
+        "by_extent",
+        "extent",
+        "loose",
+        "non_flip",
+        "pos",
+        "rplans",
+        "spans_of",
+    )
+
+    def __init__(self) -> None:
+        self.rplans: list[tuple[str, ...]] = []
+        self.pos: list[list[int]] = []
+        self.extent: list[tuple[int, int]] = []
+        self.non_flip: list[set[int]] = []
+        self.by_cuts: dict[frozenset[int], list[int]] = {}
+        self.by_extent: dict[tuple[frozenset[int], int, int], list[int]] = {}
+        self.by_boundary: dict[int, list[int]] = {}
+        self.broken: dict[frozenset[tuple[int, int]], list[int]] = {}
+        self.broken_of: dict[int, frozenset[tuple[int, int]]] = {}
+        self.spans_of: dict[tuple[int, int], set[int]] = {}
+        self.loose: list[int] = []  # plans that are not block reversals of the reference
+
+    def add(
+        self, plan: tuple[str, ...], tree: Tree, flips: Sequence[bool], exact: bool = False
+    ) -> None:
+        """File `plan`; `exact` when it is a block reversal of the reference order."""
+        index = tree.index
+        n = tree.n
+        pos = [0] * n
+        for p, a in enumerate(plan):
+            pos[index[a]] = p
+        i = len(self.rplans)
+        self.rplans.append(plan)
+        self.pos.append(pos)
+        moved = [x for x in range(n) if pos[x] != x]
+        self.extent.append((moved[0], moved[-1]) if moved else (0, -1))
+        nf = {b for b in range(1, n) if pos[b] < pos[b - 1] and not flips[b]}
+        self.non_flip.append(nf)
+        if not exact:
+            self.loose.append(i)
+        for b in nf:
+            self.by_boundary.setdefault(b, []).append(i)
+        if nf:
+            self._file(i)
+        else:
+            self._add_empty(i, tree)
+
+    def _file(self, i: int) -> None:
+        key = frozenset(self.non_flip[i])
+        self.by_cuts.setdefault(key, []).append(i)
+        self.by_extent.setdefault((key, *self.extent[i]), []).append(i)
+
+    def _unfile(self, i: int) -> None:
+        key = frozenset(self.non_flip[i])
+        for bucket in (self.by_cuts.get(key), self.by_extent.get((key, *self.extent[i]))):
+            if bucket is not None and i in bucket:
+                bucket.remove(i)
+
+    def _add_empty(self, i: int, tree: Tree) -> None:
+        from .robust._diagnose import broken_nodes
+
+        key = frozenset((tree.start[v], tree.end[v]) for v in broken_nodes(tree, self.pos[i]))
+        self.broken_of[i] = key
+        self.broken.setdefault(key, []).append(i)
+        for span in key:
+            self.spans_of.setdefault(span, set()).add(i)
+
+    def _drop_empty(self, i: int) -> None:
+        key = self.broken_of.pop(i)
+        bucket = self.broken.get(key)
+        if bucket is not None and i in bucket:
+            bucket.remove(i)
+        for span in key:
+            self.spans_of.get(span, set()).discard(i)
+
+    def model_changed(
+        self, tree: Tree, old: Sequence[bool], new: Sequence[bool], changed: set[tuple[int, int]]
+    ) -> None:
+        """Update after the model grew from flip table `old` to `new`.
+
+        `changed` holds the spans of the groups of the old model that the
+        new one does not have (with the same children and kind).
+        """
+        emptied = []
+        for b in range(1, tree.n):
+            if new[b] and not old[b]:
+                for i in self.by_boundary.pop(b, ()):
+                    self._unfile(i)
+                    nf = self.non_flip[i]
+                    nf.discard(b)
+                    if nf:
+                        self._file(i)
+                    else:
+                        emptied.append(i)
+        again: set[int] = set()
+        for span in changed:
+            again.update(self.spans_of.get(span, ()))
+        for i in again:
+            self._drop_empty(i)
+        for i in sorted(again) + emptied:
+            self._add_empty(i, tree)
+
+    def with_cuts(self, cuts: frozenset[int], extent: tuple[int, int] | None = None) -> list[int]:
+        if extent is None:
+            return self.by_cuts.get(cuts, [])
+        loose = [i for i in self.loose if self.non_flip[i] == cuts]
+        return self.by_extent.get((cuts, *extent), []) + loose
+
+    def breaking(self, spans: frozenset[tuple[int, int]]) -> list[int]:
+        return self.broken.get(spans, [])
+
+
+class _Stream:
+    """The candidates of one group of the model, simplest first."""
+
+    __slots__ = ("head", "items", "k", "kind", "taken")
+
+    def __init__(self, kind: int, k: int):
+        self.kind = kind
+        self.k = k
+        if kind == S:
+            self.items: Iterator[tuple[float, _Candidate]] = _s_group_candidates(0, k)
+        elif kind == R and k >= 3:
+            self.items = _r_group_candidates(0, k)
+        else:
+            self.items = iter(())
+        self.taken = 0
+        self.head: tuple[float, _Candidate] | None = next(self.items, None)
+
+    def pop(self) -> tuple[float, _Candidate] | None:
+        head = self.head
+        if head is not None:
+            self.taken += 1
+            self.head = next(self.items, None)
+        return head
+
+
+def _signature(tree: Tree, v: int) -> tuple[int, ...]:
+    kids = tree.children[v]
+    assert kids is not None
+    return (tree.start[v], tree.end[v], tree.kind[v], *(tree.start[c] for c in kids))
+
+
+def _flips(tree: Tree) -> list[bool]:
+    """``flips[b]``: some plan reverses the neighbours ``b - 1`` and ``b`` of the reference."""
+    flips = [False] * (tree.n + 1)
+    start, children, kind = tree.start, tree.children, tree.kind
+    for v in tree.preorder:
+        value = kind[v] != S
+        kids = children[v]
+        assert kids is not None
+        for c in kids[1:]:
+            flips[start[c]] = value
+    return flips
+
+
+def _random_teaching_set(tree: Tree, rng: random.Random) -> list[tuple[str, ...]]:
+    """A teaching set of `tree`'s model, relabelled by a random symmetry.
+
+    The demos of :func:`templan.teach.teaching_set`, with the children of
+    every u-group renamed by one random permutation (the same in every
+    demo) and every r-group turned round in every demo or in none: the
+    demos still share exactly the model's groups, so they still teach it,
+    but they are other plans than the canonical ones.
+    """
+    from .orders import _emit
+    from .teach import _size, simple_permutation
+
+    size = _size(tree)
+    kind, children, parent = tree.kind, tree.children, tree.parent
+    orders: list[list[Sequence[int] | None]] = [list(children) for _ in range(3)]
+    direction = [1] * len(kind)
+    for v in tree.preorder:
+        kids = children[v]
+        assert kids is not None
+        k = kind[v]
+        if k == R:
+            orders[1][v] = kids[::-1]
+            p = parent[v]
+            if p >= 0 and kind[p] == R:
+                direction[v] = -direction[p]
+            if direction[v] < 0:
+                orders[2][v] = kids[::-1]
+        elif k == U:
+            if len(kids) == 3:
+                orders[1][v] = [kids[0], kids[2], kids[1]]
+                orders[2][v] = [kids[1], kids[0], kids[2]]
+            else:
+                orders[1][v] = [kids[i] for i in simple_permutation(len(kids))]
+    for v in tree.preorder:
+        kids = children[v]
+        assert kids is not None
+        if kind[v] == U:
+            shuffled = list(kids)
+            rng.shuffle(shuffled)
+            rename = dict(zip(kids, shuffled))
+            for order in orders:
+                order[v] = [rename[c] for c in order[v]]  # type: ignore[union-attr]
+        elif kind[v] == R and rng.random() < 0.5:
+            for order in orders:
+                order[v] = list(order[v])[::-1]  # type: ignore[arg-type]
+    return [_emit(tree, orders[i]) for i in range(size)]
+
+
+# -- the learner's choices ------------------------------------------------------------------
+#: The kinds of the questions of the search (block reversals of the first demo
+#: without a domain); the others confirm the model.
+_SEARCH_KINDS = frozenset({"reverse", "reorder", "split"})
+#: An s-group of k children hides reversible structure with prior chance
+#: ``k^2 / (k^2 + _HIDDEN_SCALE)`` (even odds at k = 6).
+_HIDDEN_SCALE = 36.0
+#: With a domain: how many generalisations of a hidden one to try.
+_UNSEEN_LOOK = 30
+#: Rechecks at the end: ruled-out generalisations of the final model whose
+#: key (minus the log of their prior) is at most this are asked again.
+_RECHECK_KEY = 4.0
+
+
+#: How many cuttings of an s-group :func:`_search_profile` looks at; the
+#: prior mass past them counts as found right after them (an underestimate).
+_PROFILE_CAP = 4096
+
+
+def _search_profile(k: int) -> tuple[list[float], list[float]]:
+    """Prefix sums over the cuttings of a k-child s-group, in key order.
+
+    ``mass[t]``: the prior mass of the first t cuttings; ``rank[t]``: the
+    sum of ``i * p_i`` over them (i counted from 1), where ``p_i`` is the
+    prior of the i-th cutting, ``exp(-key)`` (the keys of
+    :func:`_s_group_candidates` are minus the log of a distribution over
+    the cuttings).  At most :data:`_PROFILE_CAP` cuttings: O(that * k).
+    """
+    mass = [0.0]
+    rank = [0.0]
+    for i, (key, _) in enumerate(_s_group_candidates(0, k), start=1):
+        p = math.exp(-key)
+        mass.append(mass[-1] + p)
+        rank.append(rank[-1] + i * p)
+        if i >= _PROFILE_CAP:
+            break
+    return mass, rank
+
+
+def _remaining(profile: tuple[list[float], list[float]], taken: int) -> tuple[float, float]:
+    """(prior mass left after `taken` cuttings, expected questions to the right one given it)."""
+    mass, rank = profile
+    last = len(mass) - 1
+    t = min(taken, last)
+    rest = max(1e-12, 1.0 - mass[t])
+    tail = max(0.0, 1.0 - mass[last])  # past the cap: counted at the cap
+    weighted = (rank[last] - rank[t]) - taken * (mass[last] - mass[t])
+    weighted += tail * max(1, last + 1 - taken)
+    return rest, max(1.0, weighted / rest)
+
+
+def _hidden(k: int, k_demos: int) -> float:
+    """Chance that an s-group of k children, kept by k_demos demos, hides a reversal.
+
+    Prior ``k^2 / (k^2 + _HIDDEN_SCALE)``; a demo shows a hidden reversal
+    with an unknown chance, uniform on (0, 1), so all of K demos miss it
+    with chance 1 / K.
+    """
+    prior = k * k / (k * k + _HIDDEN_SCALE)
+    return prior / k_demos / (prior / k_demos + 1 - prior)
 
 
 class TeachingSession:
-    """Teach a task by answering yes/no questions about whole plans.
+    """Teach a task by demos and yes/no questions about whole plans.
 
     The session starts from one demo (or a model) and proposes, one at a
     time, a plan that the current model rejects but that a slightly more
     general model would accept.  Answer whether the plan is a valid way to
     do the task: a valid plan becomes a demo, an invalid one is remembered
-    so that nothing it rules out is asked again.  When :attr:`done`, the
-    model is exactly the task (given truthful answers).
+    so that nothing it rules out is asked again.  With
+    ``ask_for_demos=True`` the session may instead ask the teacher to
+    perform the task once more (a :class:`DemoRequest`, answered with
+    :meth:`add_demo`), when that is likely to save more questions than the
+    demo costs.  When no generalisation is left, the session confirms its
+    model (``verify=True``): it asks about a few plans the model accepts
+    and rechecks the simplest generalisations it ruled out, so that one
+    wrong answer is caught; a contradiction is resolved by one more
+    question and the wrong answer is revised (:attr:`conflicts`).  When
+    :attr:`done`, the model is exactly the task (given truthful answers, or
+    one wrong answer that the checks caught).
 
     Parameters
     ----------
@@ -421,26 +891,42 @@ class TeachingSession:
         The first demonstration, every action once; or a model to start
         from (for instance one learned from several demos).  A model is
         copied, not changed.
+    domain : Domain, optional
+        Action preconditions (:func:`templan.load_domain`).  Every plan the
+        session proposes is then valid under them, and a generalisation
+        they leave no valid plan for is never asked about: the
+        preconditions already decide that order.  The domain's actions must
+        be the session's.
+    ask_for_demos : bool
+        Let the session ask for demonstrations (cost: n actions each) as
+        well as questions (cost 1 each).  Default False: questions only.
+    verify : bool
+        Confirm the model before ending (a few more questions; default
+        True).
 
     Raises
     ------
     DemoError
-        If `first_demo` is a bare string, empty, or repeats an action.
+        If `first_demo` is a bare string, empty, or repeats an action, or
+        breaks the domain's preconditions.
     TemplanError
         If `first_demo` is an empty model.
+    DomainError
+        If the domain's actions are not the session's.
 
     See Also
     --------
-    suggest_demos : demos to perform instead of answering questions.
     interactive : the same on a terminal, answers typed or piped.
 
     Notes
     -----
     Correctness and the worst case (:func:`question_bound`) are proved in
-    ``docs/active.md``.  Each question costs O(n) plus a check against the
-    earlier invalid plans that could matter (those whose changed run
-    contains the new one); a valid answer costs one O(n) learning step.
-    No recursion: a 100,000-action demo is fine.
+    ``docs/active.md``.  Each question costs O(n * depth): its plan and
+    words, plus O(1) look-ups of the earlier invalid plans that could rule
+    it out; a valid answer costs one O(n) learning step and an update of
+    those look-ups.  With a domain each question also costs the domain
+    work of finding a valid plan for it.  No recursion: a 100,000-action
+    demo is fine.
 
     Examples
     --------
@@ -450,41 +936,62 @@ class TeachingSession:
     >>> session = TeachingSession(["a", "b", "c"])
     >>> while not session.done:
     ...     question = session.propose()
-    ...     print(question.explanation, task.accepts(question.plan))
+    ...     print(question.kind, " ".join(question.plan), task.accepts(question.plan))
     ...     _ = session.answer(task.accepts(question.plan))
-    Can <a b c> also be done backwards (c b a)? False
-    In <a b c>, can 'b c' come before 'a'? False
-    In <a b c>, can 'c' come before 'a b'? False
-    In <a b c>, can 'b' come before 'a'? True
+    reverse c b a False
+    reorder b a c True
+    confirm b a c True
+    recheck c a b False
     >>> print(session.model)
     <{a b} c>
-    >>> session.model == task, session.questions_asked
-    (True, 4)
+    >>> session.model == task, session.questions_asked, session.cost
+    (True, 4, 7)
     """
 
-    def __init__(self, first_demo: Sequence[str] | TEM):
+    def __init__(
+        self,
+        first_demo: Sequence[str] | TEM,
+        *,
+        domain: Domain | None = None,
+        ask_for_demos: bool = False,
+        verify: bool = True,
+    ):
         from .learn import learn
         from .model import TEM
 
         if isinstance(first_demo, TEM):
             first_demo._require()
             model = first_demo.copy()
+            shown: list[tuple[str, ...]] = []
         else:
             model = learn([first_demo])
+            shown = [tuple(first_demo)]
+        self._first = shown[0] if shown else None
         tree = model._require()
-        self._model = model
+        if domain is not None:
+            _check_domain(domain, tree, shown)
+        self._domain = domain
+        self._domains: dict[str, Domain] = {}
+        self.ask_for_demos = bool(ask_for_demos)
+        self._verify = bool(verify)
+        self._start_model = model.copy()
         self._start: Tree = tree
-        self._demos: list[tuple[str, ...]] = []
-        if not isinstance(first_demo, TEM):
-            self._demos.append(tuple(first_demo))
-        self._rejected: list[_Rejected] = []
-        self._rejected_keys: set[tuple[int, ...]] = set()
-        self._confirmed: set[tuple[int, int]] = set()
+        self._n = tree.n
+        self._shown = shown  # demos performed by the teacher, in order
+        self._facts: list[_Fact] = []
         self._history: list[tuple[Question, bool]] = []
-        self._stream: Iterator[_Candidate] | None = None
-        self._pending: tuple[Question, _Witness] | None = None
-        self._flips: list[bool] | None = None
-        self._exhausted = False
+        self._conflicts: list[Conflict] = []
+        self._demo_requests = 0
+        self._rng = random.Random(0x7E4C)
+        self._pending: Question | DemoRequest | None = None
+        self._pending_witness: _Witness | None = None
+        self._pending_check: tuple[Any, ...] | None = None
+        self._checks: list[tuple[Any, ...]] | None = None  # verification steps to ask
+        self._verified = False
+        self._stuck = False
+        self._revised: list[_Fact] = []
+        self._profiles: dict[int, tuple[list[float], list[float]]] = {}
+        self._rebuild()
 
     # -- state ---------------------------------------------------------------
     @property
@@ -494,7 +1001,7 @@ class TeachingSession:
 
     @property
     def done(self) -> bool:
-        """True when no open question is left: the model is the task. O(n) or more.
+        """True when nothing is left to ask: the model is the task.
 
         Finding out may search for the next question (which :meth:`propose`
         then returns at once).
@@ -507,22 +1014,38 @@ class TeachingSession:
         return len(self._history)
 
     @property
+    def demos_shown(self) -> int:
+        """Number of demos the teacher performed (the first one included)."""
+        return len(self._shown)
+
+    @property
+    def cost(self) -> int:
+        """What the session cost the teacher: n per demo performed, 1 per answer."""
+        return self._n * len(self._shown) + len(self._history)
+
+    @property
     def history(self) -> tuple[tuple[Question, bool], ...]:
-        """Every answered question with its answer, in order."""
+        """Every answered question with its answer (as revised), in order."""
         return tuple(self._history)
 
     @property
+    def conflicts(self) -> tuple[Conflict, ...]:
+        """Every contradiction between answers found so far, and how it was settled."""
+        return tuple(self._conflicts)
+
+    @property
     def demos(self) -> tuple[tuple[str, ...], ...]:
-        """The plans the model was learned from: the first demo, valid answers, added demos.
+        """The plans the model was learned from: the first demo, then valid answers and demos.
 
         Empty for the first demo when the session started from a model.
         """
-        return tuple(self._demos)
+        first = [] if self._first is None else [self._first]
+        return tuple(first + [f.plan for f in self._facts if f.valid])
 
     @property
     def rejected(self) -> tuple[tuple[str, ...], ...]:
-        """Every plan answered invalid, in order."""
-        return tuple(r.plan for r in self._rejected)
+        """Every plan answered invalid (as revised), in order."""
+        return tuple(f.plan for f in self._facts if not f.valid)
 
     def __repr__(self) -> str:
         valid = sum(1 for _, ok in self._history if ok)
@@ -532,17 +1055,17 @@ class TeachingSession:
         return f"<TeachingSession {len(self._history)} answers ({valid} valid): {text}>"
 
     # -- questions ---------------------------------------------------------------
-    def propose(self) -> Question | None:
-        """The next question, or ``None`` when :attr:`done`.
+    def propose(self) -> Question | DemoRequest | None:
+        """The next question (or demo request), or ``None`` when :attr:`done`.
 
-        Asking again before answering returns the same question.  Questions
-        test the simplest open generalisation first: dissolving a group
-        into its parent, then short runs of children in few or simple
-        blocks, a whole group before parts of it.
+        Asking again before answering returns the same one.  Questions test
+        the simplest open generalisation first: dissolving a group into its
+        parent, then short runs of children in few or simple blocks, a
+        whole group before parts of it; then the model is confirmed.
 
         Returns
         -------
-        Question or None
+        Question, DemoRequest or None
 
         Examples
         --------
@@ -552,8 +1075,7 @@ class TeachingSession:
         Can <a b> also be done backwards (b a)?
           plan: b a
         """
-        found = self._next()
-        return None if found is None else found[0]
+        return self._next()
 
     def answer(self, valid: bool) -> bool:
         """Answer the last proposed question: is its plan valid?
@@ -566,40 +1088,52 @@ class TeachingSession:
         Returns
         -------
         bool
-            True if the model changed (always so for a valid plan).
+            True if the model changed.
 
         Raises
         ------
         TemplanError
             If there is no open question (call :meth:`propose` first, or
-            the session is done).
+            the session is done), or the open request is for a demo (answer
+            it with :meth:`add_demo`).
         TypeError
             If `valid` is not a bool.
 
         Notes
         -----
-        O(n) for a valid answer (one learning step); O(1) for an invalid one.
+        O(n) for a valid answer (one learning step); O(n) for an invalid
+        one (it is indexed for the questions to come).
         """
         if valid is not True and valid is not False:
             raise TypeError(f"answer(valid) takes True or False, not {type(valid).__name__}")
         if self._pending is None:
             raise TemplanError("no open question: call propose() first")
-        question, witness = self._pending
+        if isinstance(self._pending, DemoRequest):
+            raise TemplanError("the session asked for a demo: answer it with add_demo(plan)")
+        question = self._pending
+        check = self._pending_check
         self._pending = None
+        self._pending_witness = None
+        self._pending_check = None
         self._history.append((question, valid))
+        fact = _Fact(question.plan, valid, question.number, question)
+        self._facts.append(fact)
+        self._asked.add(question.plan)
+        if check is not None:
+            if not valid:
+                self._index.add(question.plan, self._tree, self._flip)
+                self._asked.add(question.plan)
+            return self._checked(fact, check)
         if valid:
-            self._model.add(question.plan)
-            self._demos.append(question.plan)
-            self._changed()
-            return True
-        self._rejected.append(_Rejected(witness.key, question.plan))
-        self._rejected_keys.add(witness.key)
-        if witness.cand[0] == "C":
-            self._confirmed.add(witness.region)
+            changed = not self._model.accepts(question.plan)
+            if changed:
+                self._grow(question.plan)
+            return changed
+        self._reject(question.plan, question.kind == "split")
         return False
 
     def add_demo(self, demo: Sequence[str]) -> bool:
-        """Learn from a demo the teacher performed (instead of answering).
+        """Learn from a demo the teacher performed (asked for, or not).
 
         Parameters
         ----------
@@ -615,116 +1149,851 @@ class TeachingSession:
         ------
         DemoError
             If `demo` is not a permutation of the actions (the message gives
-            the position and the action), or if learning it would make valid
-            a plan answered invalid before.  The session is then unchanged.
+            the position and the action), breaks the domain's
+            preconditions, or, when the session did not ask for it, would
+            make valid a plan answered invalid before (the message names
+            that answer; :meth:`revise` changes it).  The session is then
+            unchanged.  A demo the session asked for is trusted instead:
+            the answers it contradicts are revised (see :attr:`conflicts`).
         """
+        from .learn import check_sequence
+
+        seq: tuple[str, ...] = tuple(check_sequence(demo, len(self._shown)))  # type: ignore[arg-type]
         trial = self._model.copy()
-        changed = trial.add(demo)
+        changed = trial.add(seq)
+        if self._domain is not None:
+            verdict = self._under(trial).validate(seq)  # the preconditions (trial accepts seq)
+            if not verdict:
+                raise DemoError(
+                    f"the demo breaks the domain's preconditions: {verdict.problems[0]}",
+                    demo=len(self._shown),
+                )
+        contradicted = [f for f in self._facts if not f.valid and trial.accepts(f.plan)]
+        requested = isinstance(self._pending, DemoRequest)
+        if contradicted and not requested:
+            f = contradicted[0]
+            raise DemoError(
+                "this demo contradicts an earlier answer: with it, the plan "
+                f"{' '.join(f.plan)!r} answered invalid (question {f.number}) would be valid;"
+                f" if that answer was wrong, revise it: session.revise({f.number}, True)",
+                demo=len(self._shown),
+            )
+        if requested:
+            self._pending = None
+        self._shown.append(seq)
+        self._facts.append(_Fact(seq, True, 0, None))
+        if contradicted:
+            for f in contradicted:
+                c = Conflict(
+                    f.number,
+                    0,
+                    f"the demo shows that {' '.join(f.plan)!r} (question {f.number}) is valid",
+                )
+                c.resolution = "revised"
+                self._conflicts.append(c)
+                f.valid = True
+                self._set_history(f)
+            self._rebuild()
+            return True
         if changed:
-            for r in self._rejected:
-                if trial.accepts(r.plan):
-                    raise DemoError(
-                        "this demo contradicts an earlier answer: with it, the plan "
-                        f"{' '.join(r.plan)!r} answered invalid would be valid",
-                        demo=self._model.n_demos,
-                    )
-        self._demos.append(tuple(demo))
-        self._model = trial
-        if changed:
-            self._changed()
+            self._grow(seq, learned=trial)
         return changed
 
+    def revise(self, number: int, valid: bool) -> None:
+        """Change the answer to question `number`; the model is rebuilt from all answers.
+
+        Parameters
+        ----------
+        number : int
+            The question's number (:attr:`Question.number`).
+        valid : bool
+            The right answer.
+
+        Raises
+        ------
+        TemplanError
+            If no answered question has that number, or the answers then
+            contradict each other (nothing is changed).
+        TypeError
+            If `valid` is not a bool.
+        """
+        if valid is not True and valid is not False:
+            raise TypeError(f"revise(number, valid) takes True or False, not {valid!r}")
+        facts = [f for f in self._facts if f.number == number and number > 0]
+        if not facts:
+            raise TemplanError(f"no answered question has number {number}")
+        fact = facts[0]
+        if fact.valid == valid:
+            return
+        fact.valid = valid
+        try:
+            self._rebuild()
+        except TemplanError:
+            fact.valid = not valid
+            self._rebuild()
+            raise
+        self._set_history(fact)
+
     # -- machinery -------------------------------------------------------------------
-    def _changed(self) -> None:
-        self._stream = None
+    def _set_history(self, fact: _Fact) -> None:
+        for i, (q, _) in enumerate(self._history):
+            if q.number == fact.number:
+                self._history[i] = (q, fact.valid)
+
+    def _rebuild(self) -> None:
+        """State from scratch: the model of every valid fact, the index of the invalid ones."""
+        model = self._start_model.copy()
+        for f in self._facts:
+            if f.valid:
+                model.add(f.plan)
+        tree = model._require()
+        self._model = model
+        self._tree = tree
+        self._flip = _flips(tree)
+        self._index = _Index()
+        for f in self._facts:
+            if not f.valid:
+                if model.accepts(f.plan):
+                    raise TemplanError(
+                        f"the answers contradict each other: the plan of question {f.number}"
+                        " is answered invalid but follows from the valid ones"
+                    )
+                search = f.question is not None and f.question.kind in _SEARCH_KINDS
+                self._index.add(f.plan, tree, self._flip, search and self._domain is None)
+        self._asked = {f.plan for f in self._facts}
+        # A "split" answered invalid shows that its group is a group of the task,
+        # but only if the model was inside the task then: not after a "yes"
+        # that has since been revised.
+        self._confirmed: set[tuple[int, int]] = set()
+        for f in self._facts:
+            if f.answered and not f.valid:
+                break
+            if not f.valid and f.question is not None and f.question.kind == "split":
+                self._confirmed.add(self._split_group(f))
+        self._streams: dict[tuple[int, ...], _Stream] = {}
+        self._refresh()
         self._pending = None
-        self._flips = None
-        self._exhausted = False
+        self._pending_witness = None
+        self._pending_check = None
+        self._checks = None
+        self._verified = False
 
-    def _flip_table(self) -> list[bool]:
-        """``flips[p]``: the boundary before reference position p is flipped in some plan."""
-        if self._flips is None:
-            tree = self._model._tree
-            assert tree is not None
-            flips = [False] * (tree.n + 1)
-            start, children, kind = tree.start, tree.children, tree.kind
-            for v in tree.preorder:
-                value = kind[v] != S
-                kids = children[v]
-                assert kids is not None
-                for c in kids[1:]:
-                    flips[start[c]] = value
-            self._flips = flips
-        return self._flips
+    def _split_group(self, fact: _Fact) -> tuple[int, int]:
+        q = fact.question
+        assert q is not None
+        assert q._region is not None
+        return q._region
 
-    def _next(self) -> tuple[Question, _Witness] | None:
-        if self._pending is not None:
-            return self._pending
-        if self._exhausted:
-            return None
-        tree = self._model._tree
-        assert tree is not None
-        if self._stream is None:
-            self._stream = _candidates(tree)
-        for cand in self._stream:
-            witness = _witness(tree, self._start, cand)
-            if not self._is_open(witness):
+    def _grow(self, plan: tuple[str, ...], learned: TEM | None = None) -> None:
+        old = self._flip
+        before = self._tree
+        if learned is None:
+            self._model.add(plan)
+        else:
+            self._model = learned
+        tree = self._model._require()
+        self._tree = tree
+        self._flip = _flips(tree)
+        kept = {_signature(tree, v) for v in tree.preorder}
+        changed = {
+            (before.start[v], before.end[v])
+            for v in before.preorder
+            if _signature(before, v) not in kept
+        }
+        self._index.model_changed(tree, old, self._flip, changed)
+        self._refresh()
+        self._pending = None
+        self._pending_witness = None
+        self._pending_check = None
+        self._checks = None
+        self._verified = False
+
+    def _reject(self, plan: tuple[str, ...], split: bool) -> None:
+        self._index.add(plan, self._tree, self._flip, self._domain is None)
+        self._asked.add(plan)
+        if split and self._last_region is not None:
+            self._confirmed.add(self._last_region)
+
+    def _refresh(self) -> None:
+        """Streams for the groups of the current tree: kept where a group is unchanged."""
+        tree = self._tree
+        streams: dict[tuple[int, ...], _Stream] = {}
+        node_of: dict[tuple[int, ...], int] = {}
+        heap: list[tuple[float, int, tuple[int, ...]]] = []
+        offsets = self._node_offsets()
+        for v in tree.preorder:
+            sig = _signature(tree, v)
+            node_of[sig] = v
+            stream = self._streams.get(sig)
+            if stream is None:
+                stream = _Stream(tree.kind[v], len(tree.children[v]))  # type: ignore[arg-type]
+            streams[sig] = stream
+            if stream.head is not None:
+                heap.append((stream.head[0] + offsets[v], v, sig))
+        merges = []
+        parent = tree.parent
+        for v in tree.preorder:
+            p = parent[v]
+            if p >= 0 and _full(tree, v) and _full(tree, p):
+                merges.append(v)
+        self._streams = streams
+        self._node_of = node_of
+        self._offset = {sig: offsets[v] for sig, v in node_of.items()}
+        heapq.heapify(heap)
+        self._heap = heap
+        self._merges = merges
+        self._last_region: tuple[int, int] | None = None
+        self._unseen: list[TEM] = []
+
+    def _k_demos(self) -> int:
+        """Demos seen: performed in the session, or those of the model it started from."""
+        k_demos = len(self._shown) + (self._start_model.n_demos if self._first is None else 0)
+        return max(1, k_demos)
+
+    def _node_offsets(self) -> list[float]:
+        """Minus the log of the chance that each group hides a generalisation.
+
+        An s-group of k children: :meth:`_hidden`.  An r-group: a nested
+        r-group of some of its children (prior 0.3) that K demos never
+        turned round relative to it, with the same uniform reveal chance.
+        """
+        tree = self._tree
+        k_demos = self._k_demos()
+        out = [0.0] * len(tree.kind)
+        nested = 0.3 / k_demos / (0.3 / k_demos + 0.7)
+        for v in tree.preorder:
+            kids = tree.children[v]
+            assert kids is not None
+            if tree.kind[v] == S:
+                out[v] = -math.log(_hidden(len(kids), k_demos))
+            elif tree.kind[v] == R:
+                out[v] = -math.log(nested)
+        return out
+
+    def _next_candidate(self) -> tuple[float, _Candidate] | None:
+        while self._merges:
+            v = self._merges.pop(0)
+            return _MERGE_KEY, ("C", v, 0, 0, ())
+        heap = self._heap
+        while heap:
+            key, v, sig = heapq.heappop(heap)
+            stream = self._streams[sig]
+            item = stream.pop()
+            if stream.head is not None:
+                heapq.heappush(heap, (stream.head[0] + self._offset[sig], v, sig))
+            if item is None:  # pragma: no cover - heads are pushed only when present
                 continue
-            question = _question(tree, witness, len(self._history) + 1)
-            self._pending = (question, witness)
-            return self._pending
-        self._exhausted = True
+            _, (typ, _, a, b, cuts) = item
+            return key, (typ, v, a, b, cuts)
         return None
 
-    def _is_open(self, witness: _Witness) -> bool:
-        """Is the cover of `witness` still possible (no invalid plan in it)?"""
-        if witness.key in self._rejected_keys:
-            return False
-        typ = witness.cand[0]
-        if typ == "C" and witness.region in self._confirmed:
-            return False
-        if not self._rejected:
-            return True
-        flips = self._flip_table()
-        lo, hi = witness.key[0], witness.key[1]
-        if typ == "C":
-            wl, wh = witness.region
-            # A plan in the merged model but not in this one splits the group.
-            suspects = [
-                r
-                for r in self._rejected
-                if r.lo <= wh
-                and r.hi >= wl
-                and not (wl <= r.lo and r.hi <= wh)
-                and all(flips[c] for c in r.cuts)
-            ]
-        else:
-            cuts = frozenset(witness.key[2:])
-            # A plan in the cover but not in the model reverses its run's blocks.
-            suspects = [
-                r
-                for r in self._rejected
-                if r.lo <= lo
-                and r.hi >= hi
-                and cuts <= r.cuts
-                and all(flips[c] or c in cuts for c in r.cuts)
-            ]
-        if not suspects:
-            return True
-        tree = self._model._tree
-        assert tree is not None
-        cover = self._model.copy()
-        cover.add(tuple(tree.names[i] for i in witness.order(tree.n)))
-        return not any(cover.accepts(r.plan) for r in suspects)
+    def _next(self) -> Question | DemoRequest | None:
+        if self._pending is not None:
+            return self._pending
+        if self._stuck:
+            return None
+        if self.ask_for_demos and not self._likely_next() and self._demo_worth_it():
+            self._demo_requests += 1
+            self._pending = DemoRequest(
+                self._demo_requests,
+                self._n,
+                "Please show the task once more, in any valid order"
+                " (a different order from the earlier demos teaches the most).",
+            )
+            return self._pending
+        while True:
+            found = self._next_candidate()
+            if found is None:
+                break
+            key, cand = found
+            witness = _witness(self._tree, self._start, cand)
+            if cand[0] == "C" and witness.region in self._confirmed:
+                continue
+            plan = self._open_plan(witness)
+            if plan is None:
+                continue
+            question = _question(self._tree, witness, len(self._history) + 1)
+            if plan != question.plan:
+                question = _reworded(question, plan)
+            question._region = witness.region
+            question._key = key
+            self._last_region = witness.region if cand[0] == "C" else None
+            self._pending = question
+            self._pending_witness = witness
+            return question
+        while self._unseen:
+            unseen = self._next_unseen(self._unseen.pop(0))
+            if unseen is not None:
+                return unseen
+        if not self._verify or self._verified:
+            return None
+        return self._next_check()
+
+    def _next_unseen(self, cover: TEM) -> Question | None:
+        """A question one step above a generalisation the preconditions hide.
+
+        `cover` adds no plan the domain allows, so asking about it is
+        pointless; but a generalisation of it may add some (``<a {b c}>``
+        with ``c`` only after ``b`` hides ``{b c}``, yet ``[a b c]`` shows
+        ``c a b``).  The first :data:`_UNSEEN_LOOK` generalisations of
+        `cover` are tried for a plan that the domain allows, the model
+        rejects and no invalid answer rules out.
+        """
+        tree = cover._require()
+        rejected = [f.plan for f in self._facts if not f.valid]
+        for number, cand in enumerate(_candidates(tree)):
+            if number >= _UNSEEN_LOOK:
+                break
+            witness = _witness(tree, self._start, cand)
+            above = cover.copy()
+            above.add(tuple(tree.names[i] for i in witness.order(tree.n)))
+            if any(above.accepts(r) for r in rejected):
+                continue
+            plan = self._fresh_plan(above, self._model)
+            if plan is None:
+                continue
+            base = _question(tree, witness, len(self._history) + 1)
+            question = _reworded(base, plan)
+            question._region = witness.region
+            self._last_region = None
+            self._pending = question
+            self._pending_witness = witness
+            return question
+        return None
 
     def _open_witnesses(self) -> Iterator[_Witness]:
         """Every open question of the current model, in order (for suggest_demos)."""
-        tree = self._model._tree
-        assert tree is not None
+        tree = self._tree
         for cand in _candidates(tree):
             witness = _witness(tree, self._start, cand)
-            if self._is_open(witness):
+            if cand[0] == "C" and witness.region in self._confirmed:
+                continue
+            if self._open_plan(witness) is not None:
                 yield witness
+
+    def _open_plan(self, witness: _Witness) -> tuple[str, ...] | None:
+        """The plan to ask for the cover of `witness`, or None if it is ruled out."""
+        tree = self._tree
+        n = tree.n
+        plan = tuple(tree.names[i] for i in witness.order(n))
+        if plan in self._asked:
+            return None  # answered invalid already (a valid one would be in the model)
+        suspects = self._suspects(witness)
+        cover: TEM | None = None
+        if suspects:
+            cover = self._model.copy()
+            cover.add(plan)
+            rplans = self._index.rplans
+            if any(cover.accepts(rplans[i]) for i in suspects):
+                return None
+        if self._domain is None:
+            return plan
+        if cover is None:
+            cover = self._model.copy()
+            cover.add(plan)
+        return self._domain_plan(cover, witness)
+
+    def _killers(self, cover: TEM, witness: _Witness | _Candidate) -> list[_Fact]:
+        """The invalid answers whose plans lie in `cover` (found through the index)."""
+        if not isinstance(witness, _Witness):
+            witness = _witness(self._tree, self._start, witness)
+        plans = {self._index.rplans[i] for i in self._suspects(witness)}
+        return [f for f in self._facts if not f.valid and f.plan in plans and cover.accepts(f.plan)]
+
+    def _suspects(self, witness: _Witness) -> list[int]:
+        """The earlier invalid plans that could lie in the cover of `witness` (O(1) look-ups)."""
+        tree = self._tree
+        typ = witness.cand[0]
+        suspects: list[int]
+        if typ == "A":
+            cuts = frozenset(lo for lo, _ in witness.blocks[1:])
+            v = witness.cand[1]
+            lo, hi = witness.blocks[0][0], witness.blocks[-1][1]
+            inside = tree.start[v] < lo and hi < tree.end[v]
+            # Questions without a domain change the reference order inside one
+            # run only: a plan in this cover moves exactly the run's ends.
+            exact = inside and self._domain is None
+            suspects = self._index.with_cuts(cuts, (lo, hi) if exact else None)
+        elif typ == "B":
+            v = witness.cand[1]
+            suspects = self._index.breaking(frozenset({(tree.start[v], tree.end[v])}))
+        else:
+            w = witness.cand[1]
+            p = tree.parent[w]
+            span_w = (tree.start[w], tree.end[w])
+            span_p = (tree.start[p], tree.end[p])
+            suspects = self._index.breaking(frozenset({span_w})) + self._index.breaking(
+                frozenset({span_w, span_p})
+            )
+        return suspects
+
+    # -- demos ------------------------------------------------------------------------------
+    def _likely_next(self) -> bool:
+        """Is the next question more likely yes than no (a merge, or a key below log 2)?"""
+        if self._merges:
+            return True
+        heap = self._heap
+        return bool(heap) and heap[0][0] < math.log(2.0)
+
+    def _demo_worth_it(self) -> bool:
+        """Would a demo save more answers than it costs (n)?
+
+        An s-group of k children may hide a reversal that no demo has shown
+        yet (prior and posterior: :func:`_hidden`).  Questions find it by
+        trying the group's cuttings in key order: if it hides one, the
+        expected number of questions still to ask about the group before
+        the right cutting comes up follows from the prior of the cuttings
+        (:func:`_search_profile`, given the `taken` cuttings ruled out
+        already).  A demo shows a hidden reversal with an unknown chance
+        ``rho``, uniform on (0, 1); after K demos that all missed it, the
+        next one shows it with chance ``1 / (K + 2)``.  So a demo saves, in
+        expectation, the sum over the s-groups of ``P(hidden | taken) *
+        1 / (K + 2) * (questions still to ask | hidden)``, and it is asked
+        for when that exceeds n.  The questions most likely to be answered
+        yes (merges, short runs) come first either way, so a demo is asked
+        for only once the likely questions are spent.
+        """
+        k_demos = self._k_demos()
+        reveal = 1.0 / (k_demos + 2)
+        budget = float(self._n)
+        total = 0.0
+        profiles = self._profiles
+        for stream in self._streams.values():
+            if stream.kind != S or stream.head is None:
+                continue
+            k = stream.k
+            profile = profiles.get(k)
+            if profile is None:
+                profile = profiles[k] = _search_profile(k)
+            rest, expected = _remaining(profile, stream.taken)
+            prior = _hidden(k, k_demos)
+            posterior = prior * rest / (1.0 - prior + prior * rest)
+            total += posterior * reveal * expected
+            if total > budget:
+                return True
+        return False
+
+    # -- domains ------------------------------------------------------------------------------
+    def _domain_plan(self, cover: TEM, witness: _Witness) -> tuple[str, ...] | None:
+        """A plan of `cover`, not of the model, valid under the domain; None if none is."""
+        domain = self._domain
+        assert domain is not None
+        rng = self._rng
+        if witness.cand[0] != "C":
+            forced = _forced(cover, witness)
+            plan = _domain_walk(domain, forced, rng)
+            if plan is not None and plan not in self._asked:
+                return plan
+            if plan is None:
+                self._unseen.append(cover)
+                return None
+        here = self._under(cover)
+        mine = self._domain_count()
+        try:
+            if here.count() == mine:
+                # the preconditions leave this generalisation no plan of its own;
+                # one above it may have some (see _next_unseen)
+                self._unseen.append(cover)
+                return None
+        except TemplanError:
+            pass
+        for _ in range(64):
+            try:
+                plan = here.sample(rng)
+            except TemplanError:
+                return None
+            if not self._model.accepts(plan) and plan not in self._asked:
+                return plan
+        for plan in here.plans(limit=100_000):
+            if not self._model.accepts(plan) and plan not in self._asked:
+                return plan
+        return None
+
+    def _domain_count(self) -> int:
+        cached = getattr(self, "_count_cache", None)
+        if cached is not None and cached[0] is self._tree:
+            return cached[1]  # type: ignore[no-any-return]
+        assert self._domain is not None
+        count = self._under(self._model).count()
+        self._count_cache = (self._tree, count)
+        return count
+
+    def _under(self, model: TEM) -> Domain:
+        """The session's preconditions over `model` (kept per model: counts are memoised)."""
+        assert self._domain is not None
+        key = model.notation()
+        cache = self._domains
+        here = cache.get(key)
+        if here is None:
+            if len(cache) > 256:
+                cache.clear()
+            here = cache[key] = _with_model(self._domain, model)
+        return here
+
+    # -- verification -----------------------------------------------------------------------
+    def _next_check(self) -> Question | None:
+        """The next verification question, building the list when the search is over."""
+        if self._checks is None:
+            self._checks = self._plan_checks()
+        while self._checks:
+            step = self._checks.pop(0)
+            self._pending_check = None
+            question = self._check_question(step)
+            if question is None:
+                continue
+            self._pending = question
+            if self._pending_check is None:
+                self._pending_check = step
+            return question
+        self._verified = True
+        return None
+
+    def _plan_checks(self) -> list[tuple[Any, ...]]:
+        steps: list[tuple[Any, ...]] = []
+        for plan in self._confirm_plans():
+            steps.append(("confirm", plan))
+        for cand in self._recheck_candidates():
+            steps.append(("recheck", cand))
+        return steps
+
+    def _confirm_plans(self) -> list[tuple[str, ...]]:
+        """Plans of the model that together teach it (fresh ones when possible)."""
+        tree = self._tree
+        if tree.n < 2:
+            return []
+        if self._domain is not None:
+            here = self._under(self._model)
+            out: list[tuple[str, ...]] = []
+            for _ in range(8):
+                try:
+                    plan = here.sample(self._rng)
+                except TemplanError:
+                    break
+                if plan not in self._asked and plan not in out:
+                    out.append(plan)
+                if len(out) == 2:
+                    break
+            return out
+        best: list[tuple[str, ...]] = []
+        score = -1
+        known = set(self._shown)
+        for _ in range(8):
+            plans = [p for p in _random_teaching_set(tree, self._rng) if p not in known]
+            fresh = sum(p not in self._asked for p in plans)
+            if fresh == len(plans):
+                return plans
+            if fresh > score:  # else the freshest: a plan answered "valid" is asked again
+                best, score = plans, fresh
+        return best
+
+    def _recheck_candidates(self) -> list[_Candidate]:
+        """The likeliest generalisations of the model (all ruled out by now).
+
+        Those whose key is at most :data:`_RECHECK_KEY`, dissolving a group
+        into its parent first: most of the valid answers of a session are
+        among them, so a wrong "no" most likely hides there too.
+        """
+        tree = self._tree
+        offsets = self._node_offsets()
+        out: list[_Candidate] = []
+        for v in tree.preorder:
+            p = tree.parent[v]
+            if p >= 0 and _full(tree, v) and _full(tree, p):
+                out.append(("C", v, 0, 0, ()))
+        for v in tree.preorder:
+            stream = _Stream(tree.kind[v], len(tree.children[v]))  # type: ignore[arg-type]
+            while stream.head is not None and stream.head[0] + offsets[v] <= _RECHECK_KEY:
+                item = stream.pop()
+                assert item is not None
+                _, (typ, _, a, b, cuts) = item
+                out.append((typ, v, a, b, cuts))
+        return out
+
+    def _fresh_plan(self, cover: TEM, base: TEM) -> tuple[str, ...] | None:
+        """A plan of `cover` that `base` rejects and that was not asked yet."""
+        rng = self._rng
+        if self._domain is not None:
+            here = self._under(cover)
+            try:
+                if here.count() == self._under(base).count():
+                    return None  # no plan of the domain outside `base`
+            except TemplanError:
+                pass
+            for _ in range(64):
+                try:
+                    plan = here.sample(rng)
+                except TemplanError:
+                    return None
+                if not base.accepts(plan) and plan not in self._asked:
+                    return plan
+            return None
+        for _ in range(64):
+            plan = cover.sample(rng)
+            if not base.accepts(plan) and plan not in self._asked:
+                return plan
+        return None
+
+    def _check_question(self, step: tuple[Any, ...]) -> Question | None:
+        number = len(self._history) + 1
+        tree = self._tree
+        if step[0] == "confirm":
+            plan = step[1]
+            if not self._model.accepts(plan):
+                return None
+            return Question(
+                plan,
+                "confirm",
+                _group_text(tree),
+                (),
+                "To confirm the model: is this plan a valid way to do the task?",
+                (0, len(plan) - 1),
+                number,
+            )
+        if step[0] == "recheck":
+            cand = step[1]
+            witness = _witness(tree, self._start, cand)
+            cover = self._model.copy()
+            cover.add(tuple(tree.names[i] for i in witness.order(tree.n)))
+            killers = self._killers(cover, witness)
+            if len(killers) != 1:
+                return None  # two answers rule it out: one wrong answer cannot have
+            plan = self._fresh_plan(cover, self._model)
+            if plan is None:
+                plan = killers[0].plan  # its only plan: ask it again
+            base = _question(tree, witness, number)
+            q = Question(
+                plan,
+                "recheck",
+                base.group,
+                base.parts,
+                "To be sure (asked before with another plan): " + base.explanation,
+                (0, len(plan) - 1),
+                number,
+            )
+            self._pending_check = ("recheck", cand, cover)
+            return q
+        if step[0] == "again":
+            return step[-1]  # type: ignore[no-any-return]
+        return None  # pragma: no cover - no other steps
+
+    def _checked(self, fact: _Fact, step: tuple[Any, ...]) -> bool:
+        """Act on the answer to a verification question."""
+        kind = step[0]
+        if kind == "confirm":
+            if fact.valid:
+                return False
+            culprits = self._culprits(fact.plan)
+            conflict = Conflict(
+                culprits[0].number if culprits else fact.number,
+                fact.number,
+                f"question {fact.number} says {' '.join(fact.plan)!r} is not valid, but it"
+                " follows from earlier answers"
+                + (
+                    f" (questions {', '.join(str(c.number) for c in culprits)})" if culprits else ""
+                ),
+            )
+            self._conflicts.append(conflict)
+            self._ask_again(culprits, fact, conflict)
+            return False
+        if kind == "recheck":
+            if not fact.valid:
+                return False
+            cover = step[-1]
+            killers = [f for f in self._killers(cover, step[1]) if f is not fact]
+            conflict = Conflict(
+                killers[0].number if killers else fact.number,
+                fact.number,
+                f"question {fact.number} says {' '.join(fact.plan)!r} is valid, so"
+                + (
+                    f" {' '.join(killers[0].plan)!r} (question {killers[0].number}) would be"
+                    " valid too"
+                    if killers
+                    else " the model grows"
+                ),
+            )
+            self._conflicts.append(conflict)
+            self._ask_again(killers, fact, conflict)
+            return False
+        if kind == "again":
+            _, earlier, rest, later, conflict, _ = step
+            if fact.valid == earlier.valid:  # the earlier answer holds
+                if rest:
+                    self._ask_again(rest, later, conflict)
+                    return False
+                conflict.resolution = "kept"  # so the later answer was the wrong one
+                conflict.revisit = later.number
+                return self._settle(later, not later.valid)
+            conflict.resolution = "revised"
+            conflict.revisit = earlier.number
+            return self._settle(earlier, fact.valid)
+        return False  # pragma: no cover - no other steps
+
+    def _settle(self, fact: _Fact, valid: bool) -> bool:
+        """Revise `fact` to `valid` and rebuild; True if the model changed.
+
+        Each answer is revised once at most: an answer the checks want to
+        revise again means the answers cannot be reconciled, and the
+        session stops (see :attr:`conflicts`).
+        """
+        if fact in self._revised:
+            self._stuck = True
+            return False
+        self._revised.append(fact)
+        before = self._model
+        checks, verified = self._checks, self._verified
+        fact.valid = valid
+        for f in self._facts:
+            self._set_history(f)
+        try:
+            self._rebuild()
+        except TemplanError:  # still contradictory: stop and let the caller see
+            self._stuck = True
+            return False
+        if before == self._model:  # nothing to search again: go on checking
+            self._checks, self._verified = checks, verified
+            return False
+        return True
+
+    def _culprits(self, plan: tuple[str, ...]) -> list[_Fact]:
+        """Valid answers without which `plan` would not follow (latest first)."""
+        valid = [f for f in self._facts if f.valid and f.number > 0]
+        out = []
+        for f in reversed(valid):
+            model = self._start_model.copy()
+            for g in self._facts:
+                if g.valid and g is not f:
+                    model.add(g.plan)
+            if not model.accepts(plan):
+                out.append(f)
+        return out
+
+    def _ask_again(self, earlier: list[_Fact], later: _Fact, conflict: Conflict) -> None:
+        """Ask `earlier[0]`'s plan once more, to see which of two answers was wrong."""
+        if not earlier:
+            conflict.resolution = "kept"
+            self._settle(later, not later.valid)
+            return
+        first = earlier[0]
+        said = "valid" if first.valid else "not valid"
+        q = Question(
+            first.plan,
+            "recheck",
+            "",
+            (),
+            f"Two answers disagree. Question {first.number} said this plan is {said};"
+            " is it a valid way to do the task?",
+            (0, len(first.plan) - 1),
+            len(self._history) + 1,
+        )
+        if self._checks is None:
+            self._checks = []
+        self._checks.insert(0, ("again", first, earlier[1:], later, conflict, q))
+
+
+def _group_text(tree: Tree) -> str:
+    from .check import _abbreviate
+
+    return _abbreviate(tree, tree.root)
+
+
+def _reworded(question: Question, plan: tuple[str, ...]) -> Question:
+    """`question` asked with another plan (one the domain's preconditions allow)."""
+    return Question(
+        plan,
+        question.kind,
+        question.group,
+        question.parts,
+        question.explanation,
+        (0, len(plan) - 1),
+        question.number,
+    )
+
+
+def _check_domain(domain: Domain, tree: Tree, shown: Sequence[tuple[str, ...]]) -> None:
+    from .errors import DomainError
+
+    names = set(tree.names)
+    mine = set(domain.actions)
+    if names != mine:
+        missing = sorted(mine - names)
+        extra = sorted(names - mine)
+        raise DomainError(
+            "the domain's actions are not the session's"
+            + (f": the session lacks {', '.join(map(repr, missing[:5]))}" if missing else "")
+            + (f"; the domain lacks {', '.join(map(repr, extra[:5]))}" if extra else "")
+        )
+    from .learn import learn
+
+    for plan in shown:
+        verdict = _with_model(domain, learn([plan])).validate(plan)
+        if not verdict:
+            raise DemoError(f"the demo breaks the domain's preconditions: {verdict.problems[0]}")
+
+
+def _with_model(domain: Domain, model: TEM) -> Domain:
+    """The same preconditions over another model (through the public constructor)."""
+    from .domain import Domain as _Domain
+
+    return _Domain(
+        name=domain.name,
+        model=model,
+        actions=domain.actions,
+        initial=tuple(domain.initial),
+        goal=tuple(domain.goal),
+    )
+
+
+def _forced(cover: TEM, witness: _Witness) -> TEM:
+    """`cover` with its new r-group forced to run backwards (an s-group, reversed).
+
+    The plans of the result are exactly the plans of `cover` that the
+    model before it rejects.
+    """
+    from .notation import parse
+
+    tree = cover._require()
+    lo, hi = witness.blocks[0][0], witness.blocks[-1][1]
+    target = -1
+    for v in tree.preorder:
+        if tree.start[v] == lo and tree.end[v] == hi and tree.kind[v] == R:
+            target = v
+    assert target >= 0
+    out: list[str] = []
+    stack: list[int | str] = [tree.root]
+    names, kind, children = tree.names, tree.kind, tree.children
+    while stack:
+        x = stack.pop()
+        if isinstance(x, str):
+            out.append(x)
+            continue
+        if kind[x] == LEAF:
+            out.append(names[x])
+            continue
+        kids = children[x]
+        assert kids is not None
+        if x == target:
+            out.append("<")
+            stack.append(">")
+            stack.extend(kids)  # reversed order: the first child comes off last
+        else:
+            out.append(OPEN[kind[x]])
+            stack.append(CLOSE[kind[x]])
+            stack.extend(reversed(kids))
+    text = " ".join(out).replace("< ", "<").replace("{ ", "{").replace("[ ", "[")
+    text = text.replace(" >", ">").replace(" }", "}").replace(" ]", "]")
+    return parse(text)
+
+
+def _domain_walk(domain: Domain, model: TEM, rng: random.Random) -> tuple[str, ...] | None:
+    """A plan of `model` valid under `domain`'s preconditions, or None if there is none.
+
+    Drawn uniformly from the valid plans (from the domain's counts).
+    """
+    here = _with_model(domain, model)
+    try:
+        return tuple(here.sample(rng))
+    except TemplanError:
+        return None
 
 
 def _largest_inside(start: Tree, pos: int, lo: int, hi: int) -> int:
@@ -866,7 +2135,14 @@ def _question(tree: Tree, witness: _Witness, number: int) -> Question:
 
 # -- demos to perform ------------------------------------------------------------------
 def suggest_demos(model: TEM | TeachingSession, k: int = 1) -> list[tuple[str, ...]]:
-    """Up to `k` demos that, if valid, settle the most open questions.
+    """Up to `k` plans that, if valid, settle the most open questions (deprecated).
+
+    .. deprecated:: 0.x
+        The plans pack several guesses into one and are rarely valid ways
+        to do the task (none of 116 for TESTER was), so they are not demos
+        a teacher can perform.  Use ``TeachingSession(...,
+        ask_for_demos=True)``, which asks for a demo when one is worth
+        more than its cost.
 
     Each suggested demo combines open questions about separate parts of
     the task (their changed runs do not overlap) into one plan: performing
@@ -907,14 +2183,26 @@ def suggest_demos(model: TEM | TeachingSession, k: int = 1) -> list[tuple[str, .
     --------
     >>> from templan import learn
     >>> from templan.active import suggest_demos
+    >>> import warnings
     >>> model = learn([["a", "b", "c", "d"]])
-    >>> suggest_demos(model, 2)
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", DeprecationWarning)
+    ...     suggest_demos(model, 2)
     [('b', 'a', 'd', 'c'), ('a', 'c', 'b', 'd')]
     >>> print(learn([["a", "b", "c", "d"], ["b", "a", "d", "c"]]))   # if the first is valid
     <{a b} {c d}>
     """
+    import warnings
+
     from .model import TEM
 
+    warnings.warn(
+        "suggest_demos() is deprecated: its plans pack open questions together and are"
+        " rarely valid ways to do the task; use TeachingSession(..., ask_for_demos=True),"
+        " which asks for a demo (any valid one) when that is worth more than its cost",
+        DeprecationWarning,
+        stacklevel=2,
+    )
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
         raise ValueError(f"k must be a positive int, not {k!r}")
     if isinstance(model, TeachingSession):
@@ -1013,17 +2301,23 @@ def interactive(
     >>> import io
     >>> from templan.active import interactive
     >>> dialogue = io.StringIO()
-    >>> model = interactive(["a", "b", "c"], input=io.StringIO("n\\ny\\n"), output=dialogue)
+    >>> model = interactive(["a", "b", "c"], input=io.StringIO("n\\ny\\ny\\nn\\n"), output=dialogue)
     >>> print(dialogue.getvalue())
     Start: <a b c>
     Question 1: Can <a b c> also be done backwards (c b a)?
       plan: [c b a]
       valid? [y/n/q] n
-    Question 2: In <a b c>, can 'b c' come before 'a'?
-      plan: [b c a]
+    Question 2: In <a b c>, can 'b' come before 'a'?
+      plan: [b a] c
       valid? [y/n/q] y
-      model: {a <b c>}
-    Done after 2 answers: the model is the task. {a <b c>}
+      model: <{a b} c>
+    Question 3: To confirm the model: is this plan a valid way to do the task?
+      plan: [b a c]
+      valid? [y/n/q] y
+    Question 4: To be sure (asked before with another plan): Can <{a b} c> also be done ...
+      plan: [c a b]
+      valid? [y/n/q] n
+    Done after 4 answers: the model is the task. <{a b} c>
     <BLANKLINE>
     """
     from .model import TEM
@@ -1038,7 +2332,11 @@ def interactive(
         from .learn import learn
         from .readers import read_demo_file
 
-        session = TeachingSession(learn(read_demo_file(os.fspath(source), compact=compact)))
+        demos = read_demo_file(os.fspath(source), compact=compact)
+        learn(demos)  # validates them all, with demo and position in errors
+        session = TeachingSession(demos[0])
+        for demo in demos[1:]:
+            session.add_demo(demo)  # demos the teacher performed: not asked about again
     else:
         session = TeachingSession(source)
     sep = "" if compact else " "
@@ -1063,6 +2361,8 @@ def interactive(
             break
         question = session.propose()
         if question is None:
+            break
+        if isinstance(question, DemoRequest):  # pragma: no cover - sessions here ask no demos
             break
         lo, hi = question.span
         plan = question.plan

@@ -1,10 +1,12 @@
-"""Active teaching: covers, the session against hidden targets, the bound, demos, dialogue."""
+"""Active teaching: covers, the session against hidden targets, the bound, demos,
+wrong answers, preconditions, dialogue."""
 
 from __future__ import annotations
 
 import io
 import itertools
 import json
+import math
 import random
 import sys
 from pathlib import Path
@@ -13,12 +15,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import templan
 from templan import TEM, DemoError, TemplanError, learn, parse
 from templan._reference import ref_text
 from templan.active import (
+    Conflict,
+    DemoRequest,
+    Question,
     TeachingSession,
+    _cuttings,
     _f,
     _iter_covers,
+    _log_z,
     _s_group_candidates,
     confirmation_questions,
     interactive,
@@ -48,9 +56,13 @@ def brute_force_covers(model: TEM) -> list[TEM]:
     return [x for x, _ in minimal]
 
 
-def teach(target: TEM, start: TEM | list[str]) -> TeachingSession:
-    """Run a session against `target`, checking every question on the way."""
-    session = TeachingSession(start)
+def teach(target: TEM, start: TEM | list[str], seed: int = 0, **options: object) -> TeachingSession:
+    """Run a session against `target`, checking every question on the way.
+
+    Demos asked for are drawn uniformly from `target`.
+    """
+    session = TeachingSession(start, **options)  # type: ignore[arg-type]
+    rng = random.Random(seed)
     seen = set()
     while True:
         model = session.model
@@ -58,14 +70,23 @@ def teach(target: TEM, start: TEM | list[str]) -> TeachingSession:
         if question is None:
             break
         assert session.propose() is question  # asking again: the same question
-        assert not model.accepts(question.plan), "a question is a plan the model rejects"
-        assert question.plan not in seen, "no plan is asked twice"
-        seen.add(question.plan)
-        lo, hi = question.span
-        assert question.plan[:lo] == model.actions[:lo]
-        assert question.plan[hi + 1 :] == model.actions[hi + 1 :]
+        if isinstance(question, DemoRequest):
+            assert question.cost == len(target.actions)
+            session.add_demo(target.sample(rng))
+            continue
+        if question.kind == "confirm":
+            assert model.accepts(question.plan), "a confirming question asks a plan of the model"
+        else:
+            assert not model.accepts(question.plan), "a question is a plan the model rejects"
+        if question.kind not in ("confirm", "recheck"):
+            assert question.plan not in seen, "no plan is asked twice in the search"
+            seen.add(question.plan)
+            lo, hi = question.span
+            assert question.plan[:lo] == model.actions[:lo]
+            assert question.plan[hi + 1 :] == model.actions[hi + 1 :]
         changed = session.answer(target.accepts(question.plan))
-        assert changed == target.accepts(question.plan)
+        if question.kind not in ("confirm", "recheck"):
+            assert changed == target.accepts(question.plan)
         session._model._check()
     assert session.done
     return session
@@ -110,12 +131,34 @@ def test_every_cutting_of_every_run_comes_once_in_key_order(k: int) -> None:
         assert all(0 < c <= b - a for c in cuts)
 
 
+@pytest.mark.parametrize("run", range(2, 11))
+def test_the_cuttings_of_a_run_are_a_probability_distribution(run: int) -> None:
+    """exp(-key) over the cuttings of a run sums to 1, each is the product of its
+    blocks' chances over Z (checked by brute force over all 2^(L-1) - 1 cuttings)."""
+    log_z = _log_z(run)
+    got = list(_cuttings(run, log_z[run]))
+    assert len(got) == 2 ** (run - 1) - 1 == len({c for _, c in got})
+    assert math.fsum(math.exp(-key) for key, _ in got) == pytest.approx(1.0)
+    keys = [key for key, _ in got]
+    assert keys == sorted(keys)
+
+    def chance(size: int) -> float:
+        return 0.6 if size == 1 else 0.4 * 0.5 ** (size - 1)
+
+    z = 0.0
+    for mask in range(1, 2 ** (run - 1)):
+        cuts = [c for c in range(1, run) if mask >> (c - 1) & 1]
+        edges = [0, *cuts, run]
+        z += math.prod(chance(b - a) for a, b in zip(edges, edges[1:]))
+    assert math.exp(log_z[run]) == pytest.approx(z)
+
+
 # -- sessions against hidden targets ---------------------------------------------------
 @given(models(max_actions=9), st.integers(0, 2**32 - 1))
 def test_a_session_ends_at_any_hidden_target(nested: object, seed: int) -> None:
     target = parse(ref_text(nested))
     first = list(target.sample(random.Random(seed)))
-    session = teach(target, first)
+    session = teach(target, first, verify=False)
     assert session.model == target
     assert session.questions_asked <= question_bound(learn([first]))
     valid = [q.plan for q, ok in session.history if ok]
@@ -123,6 +166,9 @@ def test_a_session_ends_at_any_hidden_target(nested: object, seed: int) -> None:
     assert session.demos == (tuple(first), *valid)
     assert set(session.rejected) == {q.plan for q, ok in session.history if not ok}
     assert not any(target.accepts(p) for p in session.rejected)
+    checked = teach(target, first)  # and with the model confirmed at the end
+    assert checked.model == target and checked.conflicts == ()
+    assert checked.questions_asked >= session.questions_asked
 
 
 @given(models(max_actions=8), st.integers(0, 2**32 - 1), st.integers(1, 3))
@@ -130,9 +176,19 @@ def test_a_session_from_several_demos_ends_at_the_target(nested: object, seed: i
     target = parse(ref_text(nested))
     rng = random.Random(seed)
     start = learn([target.sample(rng) for _ in range(k)])
-    session = teach(target, start)
+    session = teach(target, start, verify=False)
     assert session.model == target
     assert session.questions_asked <= question_bound(start)
+
+
+@settings(max_examples=40, deadline=None)
+@given(models(min_actions=4, max_actions=12), st.integers(0, 2**32 - 1))
+def test_a_session_that_asks_for_demos_ends_at_the_target(nested: object, seed: int) -> None:
+    target = parse(ref_text(nested))
+    first = list(target.sample(random.Random(seed)))
+    session = teach(target, first, seed=seed, ask_for_demos=True)
+    assert session.model == target
+    assert session.cost == len(first) * session.demos_shown + session.questions_asked
 
 
 def test_the_bound_holds_and_is_attained_on_every_small_target() -> None:
@@ -143,7 +199,7 @@ def test_the_bound_holds_and_is_attained_on_every_small_target() -> None:
         worst = 0
         for nested in all_models(n):
             target = parse(ref_text(nested))
-            session = teach(target, first)
+            session = teach(target, first, verify=False)
             assert session.model == target
             assert session.questions_asked <= question_bound(learn([first])) == max(_f(n), 0)
             worst = max(worst, session.questions_asked)
@@ -153,7 +209,7 @@ def test_the_bound_holds_and_is_attained_on_every_small_target() -> None:
 @pytest.mark.parametrize("n", range(2, 8))
 def test_a_chain_that_is_the_task_needs_every_block_reversal(n: int) -> None:
     chain = learn([[f"x{i}" for i in range(n)]])
-    session = teach(chain, chain)
+    session = teach(chain, chain, verify=False)
     assert session.questions_asked == _f(n) == question_bound(chain)
     assert _f(n) == sum((n - L + 1) * (2 ** (L - 1) - 1) for L in range(2, n + 1))
 
@@ -162,7 +218,7 @@ def test_confirming_the_right_model_asks_every_cover_and_nothing_else() -> None:
     rng = random.Random(3)
     for _ in range(60):
         model = parse(ref_text(random_model(rng, rng.randint(1, 9))))
-        session = teach(model, model)
+        session = teach(model, model, verify=False)
         assert session.questions_asked == confirmation_questions(model)
         assert all(not ok for _, ok in session.history)
         assert confirmation_questions(model) <= question_bound(model)
@@ -170,14 +226,148 @@ def test_confirming_the_right_model_asks_every_cover_and_nothing_else() -> None:
 
 def test_tester_from_one_two_and_three_demos(tester_demos: list[list[str]]) -> None:
     tester = learn(tester_demos)
-    first = teach(tester, tester_demos[0])
-    assert first.model == tester
-    assert first.questions_asked <= question_bound(learn(tester_demos[:1]))
-    two = teach(tester, learn(tester_demos[:2]))
+    two = teach(tester, learn(tester_demos[:2]), verify=False)
     assert two.model == tester
     assert two.questions_asked <= question_bound(learn(tester_demos[:2]))
-    three = teach(tester, learn(tester_demos))
+    three = teach(tester, learn(tester_demos), verify=False)
     assert three.questions_asked == confirmation_questions(tester) == 180
+    asking = teach(tester, tester_demos[0], seed=1, ask_for_demos=True)
+    assert asking.model == tester and asking.demos_shown >= 2
+    assert asking.cost < 3774  # the cost of the questions-only session before (issue 19)
+
+
+# -- a wrong answer -----------------------------------------------------------------------
+def run_with_one_wrong_answer(target: TEM, first: list[str], wrong: int) -> TeachingSession:
+    session = TeachingSession(first)
+    number = 0
+    while (question := session.propose()) is not None:
+        assert isinstance(question, Question)
+        number += 1
+        truth = target.accepts(question.plan)
+        session.answer(not truth if number == wrong else truth)
+    return session
+
+
+def test_one_wrong_answer_is_caught_and_revised() -> None:
+    """One answer flipped at a random question: the session ends at the task (measured
+    in bench_active.py: at most 1 session in 20 may not), here in every one of these."""
+    rng = random.Random(19)
+    for _ in range(25):
+        target = parse(ref_text(random_model(rng, rng.randint(5, 12))))
+        first = list(target.sample(rng))
+        asked = teach(target, first).questions_asked
+        wrong = rng.randint(1, asked)
+        session = run_with_one_wrong_answer(target, first, wrong)
+        assert session.model == target, (ref_text(target), wrong)
+        for conflict in session.conflicts:
+            assert conflict.resolution in ("revised", "kept")
+
+
+def test_a_wrong_yes_is_found_by_confirming_and_named() -> None:
+    target = parse("<a b c d>")
+    session = run_with_one_wrong_answer(target, list("abcd"), 1)  # "d c b a" said valid
+    assert session.model == target
+    (conflict,) = session.conflicts
+    assert isinstance(conflict, Conflict) and conflict.revisit == 1
+    assert conflict.resolution == "revised" and "question" in conflict.explanation
+    assert session.history[0][1] is False  # the answer is revised in the history
+    assert ("d", "c", "b", "a") in session.rejected
+
+
+def test_a_wrong_no_is_found_by_rechecking() -> None:
+    target = parse("{a b c d}")
+    session = run_with_one_wrong_answer(target, list("abcd"), 1)  # "d c b a" said invalid
+    assert session.model == target
+    assert [c.revisit for c in session.conflicts] == [1]
+    assert session.conflicts[0].resolution == "revised"
+
+
+def test_revise_rebuilds_and_refuses_contradictions() -> None:
+    session = TeachingSession(["a", "b", "c"], verify=False)
+    q = session.propose()
+    assert q is not None and q.plan == ("c", "b", "a")
+    session.answer(True)
+    assert str(session.model) == "{a b c}"
+    session.revise(1, False)
+    assert str(session.model) == "<a b c>" and session.rejected == (("c", "b", "a"),)
+    assert session.history[0][1] is False
+    with pytest.raises(TemplanError, match="no answered question has number 7"):
+        session.revise(7, True)
+    with pytest.raises(TypeError):
+        session.revise(1, "yes")  # type: ignore[arg-type]
+
+
+# -- demos asked for -------------------------------------------------------------------------
+def test_a_long_first_demo_makes_the_session_ask_for_a_demo() -> None:
+    names = [f"a{i}" for i in range(30)]
+    session = TeachingSession(names, ask_for_demos=True)
+    request = session.propose()
+    assert isinstance(request, DemoRequest) and request.cost == 30 and request.number == 1
+    assert "show the task once more" in str(request) and repr(request).startswith("<DemoRequest")
+    with pytest.raises(TemplanError, match="add_demo"):
+        session.answer(True)
+    assert session.add_demo(names[14::-1] + names[15:])  # the first part the other way
+    assert session.demos_shown == 2 and session.cost == 60
+    assert TeachingSession(names).propose().kind == "reorder"  # not without asking
+
+
+def test_a_demo_asked_for_is_trusted_over_an_earlier_answer() -> None:
+    session = TeachingSession(["a", "b", "c", "d"], ask_for_demos=True, verify=False)
+    session.ask_for_demos = False
+    q = session.propose()
+    assert isinstance(q, Question) and q.plan == ("d", "c", "b", "a")
+    session.answer(False)  # wrong: the task is {a b c d}
+    session.ask_for_demos = True
+    session._pending = DemoRequest(1, 4, "")  # as if the session had asked
+    assert session.add_demo(["d", "c", "b", "a"]) is True
+    assert str(session.model) == "{a b c d}"
+    assert [(c.revisit, c.against, c.resolution) for c in session.conflicts] == [(1, 0, "revised")]
+
+
+# -- preconditions -----------------------------------------------------------------------------
+def test_with_a_domain_no_question_breaks_the_preconditions_or_asks_what_they_decide() -> None:
+    from templan import load_domain
+    from templan.active import _with_model
+
+    domain = load_domain(Path(__file__).resolve().parent.parent / "domains/tea/domain.yaml")
+    target = domain.model
+    free = _with_model(domain, parse("[" + " ".join(target.actions) + "]"))
+    first = list(domain.demonstrations[0])
+    with_domain = TeachingSession(first, domain=domain)
+    while (q := with_domain.propose()) is not None:
+        assert isinstance(q, Question)
+        assert free.accepts(q.plan), "a plan the preconditions reject"
+        assert q.plan.index("fill_kettle") < q.plan.index("boil_water")
+        with_domain.answer(target.accepts(q.plan) and free.accepts(q.plan))
+    ends = set(_with_model(domain, with_domain.model).plans())
+    assert ends == set(domain.plans())  # the valid plans are the task's
+    without = TeachingSession(first)
+    while (q := without.propose()) is not None:
+        without.answer(target.accepts(q.plan) and free.accepts(q.plan))
+    assert with_domain.questions_asked * 5 < without.questions_asked
+    i, j = first.index("fill_kettle"), first.index("boil_water")
+    backwards = list(first)
+    backwards[i], backwards[j] = backwards[j], backwards[i]
+    with pytest.raises(DemoError, match="preconditions"):
+        TeachingSession(backwards, domain=domain)
+    with pytest.raises(templan.DomainError, match="actions"):
+        TeachingSession(first[:-1], domain=domain)
+
+
+# -- per-question work ---------------------------------------------------------------------------
+def test_a_question_checks_a_few_earlier_answers_not_all(tester_demos: list[list[str]]) -> None:
+    """The look-up buckets stay small while the rejected plans pile up."""
+    tester = learn(tester_demos)
+    session = TeachingSession(tester_demos[0], verify=False)
+    sizes = []
+    original = session._suspects
+    session._suspects = lambda w: (sizes.append(len(out := original(w))), out)[1]  # type: ignore[method-assign]
+    for _ in range(1500):
+        q = session.propose()
+        assert q is not None
+        session.answer(tester.accepts(q.plan))
+    assert len(session.rejected) > 1000
+    assert max(sizes) <= 40 and sum(sizes) / len(sizes) < 2
 
 
 # -- questions in words -----------------------------------------------------------------
@@ -227,7 +417,7 @@ def test_first_question_in_words(start: str, kind: str, plan: str, explanation: 
 
 
 def test_three_part_question_lists_the_parts_in_plan_order() -> None:
-    session = TeachingSession(parse("<a b c d>"))
+    session = TeachingSession(parse("<a b c d>"), verify=False)
     texts = []
     while (q := session.propose()) is not None:
         texts.append(q)
@@ -267,13 +457,25 @@ def test_state_and_repr() -> None:
     assert session.answer(False) is False
     assert session.history == ((q, False),) and session.rejected == (q.plan,)
     assert repr(session) == "<TeachingSession 1 answers (0 valid): <a b c>>"
-    assert TeachingSession(parse("{a b}")).done
+    assert TeachingSession(parse("{a b}"), verify=False).done
+    confirming = TeachingSession(parse("{a b}"))
+    assert [q.kind for q in _drain(confirming, True)] == ["confirm", "confirm"]
+    assert confirming.done and confirming.conflicts == ()
     single = TeachingSession(["a"])
     assert single.done and single.propose() is None and str(single.model) == "a"
 
 
+def _drain(session: TeachingSession, valid: bool) -> list[Question]:
+    asked = []
+    while (q := session.propose()) is not None:
+        assert isinstance(q, Question)
+        asked.append(q)
+        session.answer(valid)
+    return asked
+
+
 def test_answer_errors_leave_the_session_unchanged() -> None:
-    session = TeachingSession(["a", "b"])
+    session = TeachingSession(["a", "b"], verify=False)
     with pytest.raises(TemplanError, match="call propose"):
         session.answer(True)
     session.propose()
@@ -300,11 +502,11 @@ def test_bad_first_demos() -> None:
 
 
 def test_add_demo_learns_and_refuses_contradictions() -> None:
-    session = TeachingSession(["a", "b", "c"])
+    session = TeachingSession(["a", "b", "c"], verify=False)
     first = session.propose()
     assert first is not None and first.plan == ("c", "b", "a")
     session.answer(False)  # c b a is not valid
-    with pytest.raises(DemoError, match="contradicts an earlier answer"):
+    with pytest.raises(DemoError, match=r"contradicts an earlier answer.*question 1.*revise\(1"):
         session.add_demo(["c", "b", "a"])
     with pytest.raises(DemoError, match="position 2: unknown action 'x'"):
         session.add_demo(["b", "a", "x"])
@@ -323,15 +525,19 @@ def test_model_keeps_the_first_demo_order() -> None:
 
 
 # -- demos to perform ---------------------------------------------------------------------
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
 def test_suggested_demos_pack_independent_questions() -> None:
     target = parse("<{a b} {c d} {e f}>")
     model = learn([list("abcdef")])
+    with pytest.warns(DeprecationWarning, match="ask_for_demos"):
+        suggest_demos(model, 1)
     demos = suggest_demos(model, 3)
     assert demos[0] == tuple("badcfe")
     assert len(set(demos)) == 3 and not any(model.accepts(d) for d in demos)
     assert learn([list("abcdef"), demos[0]]) == target
 
 
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
 def test_suggested_demos_settle_the_most_questions_first() -> None:
     rng = random.Random(7)
     for _ in range(30):
@@ -350,6 +556,7 @@ def test_suggested_demos_settle_the_most_questions_first() -> None:
         assert settled[0] >= 1 and settled[0] == max(settled)
 
 
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
 def test_suggest_demos_from_a_session_skips_settled_questions() -> None:
     session = TeachingSession(["a", "b", "c"])
     q = session.propose()
@@ -366,7 +573,7 @@ def test_suggest_demos_from_a_session_skips_settled_questions() -> None:
 
 
 # -- the dialogue ----------------------------------------------------------------------------
-def answers_for(target: TEM, start: TEM) -> list[str]:
+def answers_for(target: TEM, start: TEM | list[str]) -> list[str]:
     session = teach(target, start)
     return ["y" if ok else "n" for _, ok in session.history]
 
@@ -375,7 +582,7 @@ def test_interactive_with_piped_answers_saves_the_target(tmp_path: Path) -> None
     target = parse("<{a b} [c d e]>")
     demo_file = tmp_path / "demo.txt"
     demo_file.write_text("# first demo\na b c d e\n")
-    replies = answers_for(target, learn([list("abcde")]))
+    replies = answers_for(target, list("abcde"))
     out = io.StringIO()
     saved = tmp_path / "model.json"
     model = interactive(
@@ -418,8 +625,9 @@ def test_interactive_compact_and_models(tmp_path: Path) -> None:
     assert str(model) == "<{a b} c>"
     assert "Start: <{ab}c>" in out.getvalue() and "plan: [cab]" in out.getvalue()
     out = io.StringIO()
-    model = interactive(parse("{a b}"), input=io.StringIO(""), output=out)
-    assert str(model) == "{a b}" and "Done after 0 answers" in out.getvalue()
+    model = interactive(parse("{a b}"), input=io.StringIO("y\ny\n"), output=out)
+    assert str(model) == "{a b}" and "Done after 2 answers" in out.getvalue()
+    assert out.getvalue().count("To confirm the model") == 2
     empty = tmp_path / "empty.txt"
     empty.write_text("# nothing\n")
     with pytest.raises(DemoError, match="no demonstrations"):
@@ -458,3 +666,32 @@ def test_a_long_demo_and_a_deep_chain(deep: int) -> None:
     assert session.propose() is not None
     assert confirmation_questions(chain) == N - 2
     assert question_bound(chain) == N - 2  # no s-group, no r-group with 3 children
+
+
+def test_the_studio_asks_nothing_tea_decides_and_records_only_valid_demos() -> None:
+    """The studio's learner, on the shipped tea domain, answered by tea's own model."""
+    from templan import load_domain
+    from templan.active import _with_model
+    from templan.studio.state import Studio
+
+    path = Path(__file__).resolve().parent.parent / "domains/tea/domain.yaml"
+    tea = load_domain(path)
+    free = _with_model(tea, parse("[" + " ".join(tea.model.actions) + "]"))
+    studio = Studio(path)
+    try:
+        asked = 0
+        while (question := studio.state()["question"]) is not None:
+            plan = question["plan"]
+            assert free.accepts(plan), plan  # keeps the preconditions
+            assert "<fill_kettle boil_water> also be done backwards" not in question["explanation"]
+            assert plan.index("fill_kettle") < plan.index("boil_water")
+            studio.answer(question["number"], tea.model.accepts(plan))
+            asked += 1
+        assert asked > 0
+        final = studio.model
+        assert final is not None
+        assert _with_model(tea, final).count() == tea.count()
+        for demo in studio.state()["demos"]:
+            assert free.accepts(demo)  # no recorded demo breaks the preconditions
+    finally:
+        studio.close()

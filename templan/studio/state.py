@@ -409,7 +409,7 @@ class Studio:
         if base is None:
             self._new_session()
             return 0
-        session = TeachingSession(base)
+        session = TeachingSession(base, domain=self._session_domain(base), verify=False)
         j = start
         given = 0
         try:
@@ -519,9 +519,26 @@ class Studio:
     def _new_session(self) -> None:
         from ..active import TeachingSession
 
-        self._session = None if self._model is None else TeachingSession(self._model)
+        self._session = (
+            None
+            if self._model is None
+            else TeachingSession(
+                self._model, domain=self._session_domain(self._model), verify=False
+            )
+        )
         self._session_from = len(self._demos)
         self._answers = []
+
+    def _session_domain(self, model: TEM) -> Domain | None:
+        """The domain's preconditions for a teaching session from `model` (None without one).
+
+        The session then proposes only plans that keep the preconditions and
+        never asks about an order they already decide.  It does not confirm
+        its model at the end (``verify=False``): the page shows the model and
+        every answer, and a wrong one is undone by deleting its demonstration.
+        """
+        del model  # the session uses the preconditions only, over its own model
+        return self._domain
 
     def _check_demo(self, demo: Sequence[str]) -> tuple[str, ...]:
         """`demo` as a tuple, or a DemoError naming the position and the action."""
@@ -919,9 +936,14 @@ class Studio:
         }
 
     def _question(self) -> Question | None:
+        from ..active import DemoRequest
+
         if self._session is None:
             return None
-        return self._session.propose()
+        item = self._session.propose()
+        if isinstance(item, DemoRequest):  # pragma: no cover - the studio's sessions ask none
+            return None
+        return item
 
     def _question_dict(self) -> dict[str, Any] | None:
         question = self._question()
