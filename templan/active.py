@@ -207,7 +207,17 @@ class Question:
     Can <a b c d> also be done backwards (d c b a)?
     """
 
-    __slots__ = ("_key", "_region", "explanation", "group", "kind", "number", "parts", "plan", "span")
+    __slots__ = (
+        "_key",
+        "_region",
+        "explanation",
+        "group",
+        "kind",
+        "number",
+        "parts",
+        "plan",
+        "span",
+    )
 
     def __init__(
         self,
@@ -290,7 +300,7 @@ def _log_z(k: int) -> list[float]:
 
 def _run_key(L: int, k: int) -> float:
     """Minus the log of the prior of the run (whole group, or one run of length L)."""
-    if L == k:
+    if k == L:
         return -math.log(_P_WHOLE) if k >= 3 else 0.0
     return -math.log(1 - _P_WHOLE) + math.log(k - 2) + math.log(k - L + 1)
 
@@ -588,11 +598,11 @@ class _Index:
     __slots__ = (
         "broken",
         "broken_of",
-        "loose",
         "by_boundary",
         "by_cuts",
         "by_extent",
         "extent",
+        "loose",
         "non_flip",
         "pos",
         "rplans",
@@ -692,9 +702,7 @@ class _Index:
         for i in sorted(again) + emptied:
             self._add_empty(i, tree)
 
-    def with_cuts(
-        self, cuts: frozenset[int], extent: tuple[int, int] | None = None
-    ) -> list[int]:
+    def with_cuts(self, cuts: frozenset[int], extent: tuple[int, int] | None = None) -> list[int]:
         if extent is None:
             return self.by_cuts.get(cuts, [])
         loose = [i for i in self.loose if self.non_flip[i] == cuts]
@@ -707,7 +715,7 @@ class _Index:
 class _Stream:
     """The candidates of one group of the model, simplest first."""
 
-    __slots__ = ("head", "items", "kind", "k", "taken")
+    __slots__ = ("head", "items", "k", "kind", "taken")
 
     def __init__(self, kind: int, k: int):
         self.kind = kind
@@ -808,10 +816,43 @@ _UNSEEN_LOOK = 30
 #: Rechecks at the end: ruled-out generalisations of the final model whose
 #: key (minus the log of their prior) is at most this are asked again.
 _RECHECK_KEY = 4.0
-#: The share of an s-group's open questions that a demo showing its hidden
-#: structure saves, on average.
-_DEMO_SAVES = 0.25
 
+
+#: How many cuttings of an s-group :func:`_search_profile` looks at; the
+#: prior mass past them counts as found right after them (an underestimate).
+_PROFILE_CAP = 4096
+
+
+def _search_profile(k: int) -> tuple[list[float], list[float]]:
+    """Prefix sums over the cuttings of a k-child s-group, in key order.
+
+    ``mass[t]``: the prior mass of the first t cuttings; ``rank[t]``: the
+    sum of ``i * p_i`` over them (i counted from 1), where ``p_i`` is the
+    prior of the i-th cutting, ``exp(-key)`` (the keys of
+    :func:`_s_group_candidates` are minus the log of a distribution over
+    the cuttings).  At most :data:`_PROFILE_CAP` cuttings: O(that * k).
+    """
+    mass = [0.0]
+    rank = [0.0]
+    for i, (key, _) in enumerate(_s_group_candidates(0, k), start=1):
+        p = math.exp(-key)
+        mass.append(mass[-1] + p)
+        rank.append(rank[-1] + i * p)
+        if i >= _PROFILE_CAP:
+            break
+    return mass, rank
+
+
+def _remaining(profile: tuple[list[float], list[float]], taken: int) -> tuple[float, float]:
+    """(prior mass left after `taken` cuttings, expected questions to the right one given it)."""
+    mass, rank = profile
+    last = len(mass) - 1
+    t = min(taken, last)
+    rest = max(1e-12, 1.0 - mass[t])
+    tail = max(0.0, 1.0 - mass[last])  # past the cap: counted at the cap
+    weighted = (rank[last] - rank[t]) - taken * (mass[last] - mass[t])
+    weighted += tail * max(1, last + 1 - taken)
+    return rest, max(1.0, weighted / rest)
 
 
 def _hidden(k: int, k_demos: int) -> float:
@@ -898,16 +939,13 @@ class TeachingSession:
     ...     print(question.kind, " ".join(question.plan), task.accepts(question.plan))
     ...     _ = session.answer(task.accepts(question.plan))
     reverse c b a False
-    reorder b c a False
-    reorder c a b False
     reorder b a c True
-    confirm a b c True
     confirm b a c True
-    recheck c b a False
+    recheck c a b False
     >>> print(session.model)
     <{a b} c>
     >>> session.model == task, session.questions_asked, session.cost
-    (True, 7, 10)
+    (True, 4, 7)
     """
 
     def __init__(
@@ -956,6 +994,7 @@ class TeachingSession:
         self._verified = False
         self._stuck = False
         self._revised: list[_Fact] = []
+        self._profiles: dict[int, tuple[list[float], list[float]]] = {}
         self._rebuild()
 
     # -- state ---------------------------------------------------------------
@@ -1123,11 +1162,11 @@ class TeachingSession:
         """
         from .learn import check_sequence
 
-        seq = tuple(check_sequence(demo, len(self._shown)))
+        seq: tuple[str, ...] = tuple(check_sequence(demo, len(self._shown)))  # type: ignore[arg-type]
         trial = self._model.copy()
         changed = trial.add(seq)
         if self._domain is not None:
-            verdict = self._domain.validate(seq)
+            verdict = self._under(trial).validate(seq)  # the preconditions (trial accepts seq)
             if not verdict:
                 raise DemoError(
                     f"the demo breaks the domain's preconditions: {verdict.problems[0]}",
@@ -1357,7 +1396,7 @@ class TeachingSession:
             return self._pending
         if self._stuck:
             return None
-        if self.ask_for_demos and self._demo_worth_it():
+        if self.ask_for_demos and not self._likely_next() and self._demo_worth_it():
             self._demo_requests += 1
             self._pending = DemoRequest(
                 self._demo_requests,
@@ -1387,9 +1426,9 @@ class TeachingSession:
             self._pending_witness = witness
             return question
         while self._unseen:
-            question = self._next_unseen(self._unseen.pop(0))
-            if question is not None:
-                return question
+            unseen = self._next_unseen(self._unseen.pop(0))
+            if unseen is not None:
+                return unseen
         if not self._verify or self._verified:
             return None
         return self._next_check()
@@ -1525,29 +1564,49 @@ class TeachingSession:
         return suspects
 
     # -- demos ------------------------------------------------------------------------------
+    def _likely_next(self) -> bool:
+        """Is the next question more likely yes than no (a merge, or a key below log 2)?"""
+        if self._merges:
+            return True
+        heap = self._heap
+        return bool(heap) and heap[0][0] < math.log(2.0)
+
     def _demo_worth_it(self) -> bool:
-        """Would a demo save more questions than it costs (n)?
+        """Would a demo save more answers than it costs (n)?
 
         An s-group of k children may hide a reversal that no demo has shown
-        yet.  Prior: ``k^2 / (k^2 + 36)`` (tasks rarely have long fixed
-        sequences; a long s-group is most likely several groups seen in one
-        orientation only).  How often a demo shows a hidden reversal
-        depends on how the teacher picks orders, so its chance ``rho`` is
-        unknown, uniform on (0, 1): after K demos that all kept the group,
-        ``P(hidden) = prior / K / (prior / K + 1 - prior)`` and the next
-        demo shows it with chance ``1 / (K + 1)``.  Finding it by questions
-        instead costs about :data:`_DEMO_SAVES` of the group's ``f(k)``
-        cuttings.  A demo is asked for when the sum over the s-groups of
-        ``P(hidden) * 1 / (K + 1) * _DEMO_SAVES * (open cuttings)`` exceeds n.
+        yet (prior and posterior: :func:`_hidden`).  Questions find it by
+        trying the group's cuttings in key order: if it hides one, the
+        expected number of questions still to ask about the group before
+        the right cutting comes up follows from the prior of the cuttings
+        (:func:`_search_profile`, given the `taken` cuttings ruled out
+        already).  A demo shows a hidden reversal with an unknown chance
+        ``rho``, uniform on (0, 1); after K demos that all missed it, the
+        next one shows it with chance ``1 / (K + 2)``.  So a demo saves, in
+        expectation, the sum over the s-groups of ``P(hidden | taken) *
+        1 / (K + 2) * (questions still to ask | hidden)``, and it is asked
+        for when that exceeds n.  The questions most likely to be answered
+        yes (merges, short runs) come first either way, so a demo is asked
+        for only once the likely questions are spent.
         """
         k_demos = self._k_demos()
-        budget = self._n * (k_demos + 1) / _DEMO_SAVES
+        reveal = 1.0 / (k_demos + 2)
+        budget = float(self._n)
         total = 0.0
+        profiles = self._profiles
         for stream in self._streams.values():
-            if stream.kind == S and stream.head is not None:
-                total += _hidden(stream.k, k_demos) * max(0, _f(stream.k) - stream.taken)
-                if total > budget:
-                    return True
+            if stream.kind != S or stream.head is None:
+                continue
+            k = stream.k
+            profile = profiles.get(k)
+            if profile is None:
+                profile = profiles[k] = _search_profile(k)
+            rest, expected = _remaining(profile, stream.taken)
+            prior = _hidden(k, k_demos)
+            posterior = prior * rest / (1.0 - prior + prior * rest)
+            total += posterior * reveal * expected
+            if total > budget:
+                return True
         return False
 
     # -- domains ------------------------------------------------------------------------------
@@ -1815,7 +1874,9 @@ class TeachingSession:
                 fact.number,
                 f"question {fact.number} says {' '.join(fact.plan)!r} is not valid, but it"
                 " follows from earlier answers"
-                + (f" (questions {', '.join(str(c.number) for c in culprits)})" if culprits else ""),
+                + (
+                    f" (questions {', '.join(str(c.number) for c in culprits)})" if culprits else ""
+                ),
             )
             self._conflicts.append(conflict)
             self._ask_again(culprits, fact, conflict)
@@ -1914,6 +1975,7 @@ class TeachingSession:
             self._checks = []
         self._checks.insert(0, ("again", first, earlier[1:], later, conflict, q))
 
+
 def _group_text(tree: Tree) -> str:
     from .check import _abbreviate
 
@@ -1946,8 +2008,10 @@ def _check_domain(domain: Domain, tree: Tree, shown: Sequence[tuple[str, ...]]) 
             + (f": the session lacks {', '.join(map(repr, missing[:5]))}" if missing else "")
             + (f"; the domain lacks {', '.join(map(repr, extra[:5]))}" if extra else "")
         )
+    from .learn import learn
+
     for plan in shown:
-        verdict = domain.validate(plan)
+        verdict = _with_model(domain, learn([plan])).validate(plan)
         if not verdict:
             raise DemoError(f"the demo breaks the domain's preconditions: {verdict.problems[0]}")
 
@@ -2272,15 +2336,15 @@ def _forced(cover: TEM, witness: _Witness) -> TEM:
 
 
 def _domain_walk(domain: Domain, model: TEM, rng: random.Random) -> tuple[str, ...] | None:
-    """A plan of `model` valid under `domain`'s preconditions, or None if there is none."""
+    """A plan of `model` valid under `domain`'s preconditions, or None if there is none.
+
+    Drawn uniformly from the valid plans (from the domain's counts).
+    """
     here = _with_model(domain, model)
-    planner = here.planner()
-    while not planner.done:
-        options = planner.valid_next()
-        if not options:
-            return None
-        planner.step(rng.choice(options))
-    return tuple(planner.prefix)
+    try:
+        return tuple(here.sample(rng))
+    except TemplanError:
+        return None
 
 
 def _largest_inside(start: Tree, pos: int, lo: int, hi: int) -> int:
@@ -2588,17 +2652,23 @@ def interactive(
     >>> import io
     >>> from templan.active import interactive
     >>> dialogue = io.StringIO()
-    >>> model = interactive(["a", "b", "c"], input=io.StringIO("n\\ny\\n"), output=dialogue)
+    >>> model = interactive(["a", "b", "c"], input=io.StringIO("n\\ny\\ny\\nn\\n"), output=dialogue)
     >>> print(dialogue.getvalue())
     Start: <a b c>
     Question 1: Can <a b c> also be done backwards (c b a)?
       plan: [c b a]
       valid? [y/n/q] n
-    Question 2: In <a b c>, can 'b c' come before 'a'?
-      plan: [b c a]
+    Question 2: In <a b c>, can 'b' come before 'a'?
+      plan: [b a] c
       valid? [y/n/q] y
-      model: {a <b c>}
-    Done after 2 answers: the model is the task. {a <b c>}
+      model: <{a b} c>
+    Question 3: To confirm the model: is this plan a valid way to do the task?
+      plan: [b a c]
+      valid? [y/n/q] y
+    Question 4: To be sure (asked before with another plan): Can <{a b} c> also be done ...
+      plan: [c a b]
+      valid? [y/n/q] n
+    Done after 4 answers: the model is the task. <{a b} c>
     <BLANKLINE>
     """
     from .model import TEM

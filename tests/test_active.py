@@ -56,9 +56,7 @@ def brute_force_covers(model: TEM) -> list[TEM]:
     return [x for x, _ in minimal]
 
 
-def teach(
-    target: TEM, start: TEM | list[str], seed: int = 0, **options: object
-) -> TeachingSession:
+def teach(target: TEM, start: TEM | list[str], seed: int = 0, **options: object) -> TeachingSession:
     """Run a session against `target`, checking every question on the way.
 
     Demos asked for are drawn uniformly from `target`.
@@ -323,9 +321,7 @@ def test_a_demo_asked_for_is_trusted_over_an_earlier_answer() -> None:
     session._pending = DemoRequest(1, 4, "")  # as if the session had asked
     assert session.add_demo(["d", "c", "b", "a"]) is True
     assert str(session.model) == "{a b c d}"
-    assert [(c.revisit, c.against, c.resolution) for c in session.conflicts] == [
-        (1, 0, "revised")
-    ]
+    assert [(c.revisit, c.against, c.resolution) for c in session.conflicts] == [(1, 0, "revised")]
 
 
 # -- preconditions -----------------------------------------------------------------------------
@@ -670,3 +666,32 @@ def test_a_long_demo_and_a_deep_chain(deep: int) -> None:
     assert session.propose() is not None
     assert confirmation_questions(chain) == N - 2
     assert question_bound(chain) == N - 2  # no s-group, no r-group with 3 children
+
+
+def test_the_studio_asks_nothing_tea_decides_and_records_only_valid_demos() -> None:
+    """The studio's learner, on the shipped tea domain, answered by tea's own model."""
+    from templan import load_domain
+    from templan.active import _with_model
+    from templan.studio.state import Studio
+
+    path = Path(__file__).resolve().parent.parent / "domains/tea/domain.yaml"
+    tea = load_domain(path)
+    free = _with_model(tea, parse("[" + " ".join(tea.model.actions) + "]"))
+    studio = Studio(path)
+    try:
+        asked = 0
+        while (question := studio.state()["question"]) is not None:
+            plan = question["plan"]
+            assert free.accepts(plan), plan  # keeps the preconditions
+            assert "<fill_kettle boil_water> also be done backwards" not in question["explanation"]
+            assert plan.index("fill_kettle") < plan.index("boil_water")
+            studio.answer(question["number"], tea.model.accepts(plan))
+            asked += 1
+        assert asked > 0
+        final = studio.model
+        assert final is not None
+        assert _with_model(tea, final).count() == tea.count()
+        for demo in studio.state()["demos"]:
+            assert free.accepts(demo)  # no recorded demo breaks the preconditions
+    finally:
+        studio.close()
