@@ -976,6 +976,7 @@ class TeachingSession:
         self._needs: list[int] | None = None
         self._orders: _Orders | None = None
         self._hidden_of: dict[tuple[Any, ...], bool] = {}
+        self._hidden_cands: list[tuple[tuple[int, ...], _Candidate]] = []
         self.ask_for_demos = bool(ask_for_demos)
         self._verify = bool(verify)
         self._start_model = model.copy()
@@ -1340,6 +1341,7 @@ class TeachingSession:
             p = parent[v]
             if p >= 0 and _full(tree, v) and _full(tree, p):
                 merges.append(v)
+        self._again = self._carried(streams, node_of)
         self._streams = streams
         self._node_of = node_of
         self._offset = {sig: offsets[v] for sig, v in node_of.items()}
@@ -1347,7 +1349,7 @@ class TeachingSession:
         self._heap = heap
         self._merges = merges
         self._last_region: tuple[int, int] | None = None
-        self._unseen: list[TEM] = []
+        self._unseen: list[TEM | tuple[str, ...]] = []  # covers (or their plans) hidden
 
     def _k_demos(self) -> int:
         """Demos seen: performed in the session, or those of the model it started from."""
@@ -1375,6 +1377,8 @@ class TeachingSession:
         return out
 
     def _next_candidate(self) -> tuple[float, _Candidate] | None:
+        if self._again:  # hidden by the preconditions before the model grew: look again
+            return self._again.pop(0)
         while self._merges:
             v = self._merges.pop(0)
             return _MERGE_KEY, ("C", v, 0, 0, ())
@@ -1433,7 +1437,7 @@ class TeachingSession:
             return None
         return self._next_check()
 
-    def _next_unseen(self, cover: TEM) -> Question | None:
+    def _next_unseen(self, cover: TEM | tuple[str, ...]) -> Question | None:
         """A question one step above a generalisation the preconditions hide.
 
         `cover` adds no plan the domain allows, so asking about it is
@@ -1452,6 +1456,10 @@ class TeachingSession:
         O(n) and, only when it may have a new valid plan, one learning step
         and a count of its valid plans (kept per model).
         """
+        if isinstance(cover, tuple):  # a plan of it: the cover is the model with it
+            shown = cover
+            cover = self._model.copy()
+            cover.add(shown)
         tree = cover._require()
         view: _CoverView | None = None
         need = self._need()
@@ -1492,6 +1500,7 @@ class TeachingSession:
             self._last_region = None
             self._pending = question
             self._pending_witness = witness
+            self._unseen.insert(0, cover)  # after a "no", its other generalisations
             return question
         return None
 
@@ -1610,6 +1619,27 @@ class TeachingSession:
         return False
 
     # -- domains ------------------------------------------------------------------------------
+    def _carried(
+        self, streams: dict[tuple[int, ...], _Stream], node_of: dict[tuple[int, ...], int]
+    ) -> list[tuple[float, _Candidate]]:
+        """The hidden covers to look at again after the model changed (see :meth:`_refresh`).
+
+        A cover the preconditions left no plan of its own went to
+        ``_unseen``, which a new model empties; the stream of its group is
+        kept when the group is unchanged, so it would never come again,
+        though with the grown model it may now have valid plans (or one
+        above it may).  Those candidates are asked about again, first,
+        on the group in the new tree.  After a rebuild every stream starts
+        over, so nothing is carried.
+        """
+        hidden, self._hidden_cands = self._hidden_cands, []
+        out: list[tuple[float, _Candidate]] = []
+        for sig, (typ, _, a, b, cuts) in hidden:
+            old = self._streams.get(sig)
+            if old is not None and streams.get(sig) is old:
+                out.append((0.0, (typ, node_of[sig], a, b, cuts)))
+        return out
+
     def _open_domain_plan(self, witness: _Witness, plan: tuple[str, ...]) -> tuple[str, ...] | None:
         """:meth:`_open_plan` with a domain, for a cover that is not a merge.
 
@@ -1629,9 +1659,17 @@ class TeachingSession:
         for i in self._order_index().with_order(tree, v, order):
             if non_flip[i] == cuts and all(x == v for x in broken_nodes(tree, pos[i])):
                 return None  # an invalid answer lies in it
+        if _hidden_cover(tree, witness.cand, self._need()):
+            self._hide(plan, witness)  # no valid plan of its own, surely: learnt if needed
+            return None
         cover = self._model.copy()
         cover.add(plan)
         return self._domain_plan(cover, witness)
+
+    def _hide(self, cover: TEM | tuple[str, ...], witness: _Witness) -> None:
+        """Put `cover` (or its plan) aside, and remember its candidate for a grown model."""
+        self._unseen.append(cover)
+        self._hidden_cands.append((_signature(self._tree, witness.cand[1]), witness.cand))
 
     def _order_index(self) -> _Orders:
         """The session's :class:`_Orders` (made again when the index is rebuilt)."""
@@ -1646,15 +1684,12 @@ class TeachingSession:
         assert domain is not None
         rng = self._rng
         if witness.cand[0] != "C":
-            if _hidden_cover(self._tree, witness.cand, self._need()):
-                self._unseen.append(cover)  # no valid plan of its own, surely
-                return None
             forced = _forced(cover, witness)
             plan = _domain_walk(domain, forced, rng)
             if plan is not None and plan not in self._asked:
                 return plan
             if plan is None:
-                self._unseen.append(cover)
+                self._hide(cover, witness)
                 return None
         mine = self._domain_count()
         try:

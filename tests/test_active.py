@@ -695,3 +695,120 @@ def test_the_studio_asks_nothing_tea_decides_and_records_only_valid_demos() -> N
             assert free.accepts(demo)  # no recorded demo breaks the preconditions
     finally:
         studio.close()
+
+
+# -- asking under preconditions, against brute force ---------------------------------------------
+def _precondition_case(seed: int) -> tuple[dict, TEM, list[tuple[str, ...]], list[str]]:
+    """A random flat domain over 5-7 actions, a random hidden task, its valid plans, a demo."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from test_domain_counting import random_domain, simulate
+
+    rng = random.Random(seed)
+    while True:  # until the preconditions and the task share a plan
+        n = rng.randint(5, 7)
+        spec = random_domain(rng, n, flat=True)
+        names = list(spec["actions"])
+        target = parse(ref_text(random_model(rng, n, names=list(names))))
+        perms = itertools.permutations(names)
+        valid = [p for p in perms if simulate(spec, p) and target.accepts(p)]
+        if valid:
+            return spec, target, valid, list(rng.choice(valid))
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_with_a_domain_sessions_match_brute_force(seed: int) -> None:
+    """Every plan asked keeps the preconditions; the session ends at the task's valid plans."""
+    from templan.domain import Domain
+    from test_domain_counting import simulate
+
+    spec, target, valid, first = _precondition_case(seed)
+    session = TeachingSession(first, domain=Domain.from_dict(spec))
+    asked = set()
+    while (q := session.propose()) is not None:
+        assert isinstance(q, Question)
+        assert simulate(spec, q.plan), f"question {q.number} breaks the preconditions"
+        if q.kind not in ("confirm", "recheck"):  # (those may ask a plan again, on purpose)
+            assert q.plan not in asked
+            asked.add(q.plan)
+        session.answer(target.accepts(q.plan) and simulate(spec, q.plan))
+    model = session.model
+    names = list(spec["actions"])
+    reached = [p for p in itertools.permutations(names) if simulate(spec, p) and model.accepts(p)]
+    assert set(reached) == set(valid)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_with_a_domain_the_look_ups_agree_with_a_scan_of_every_answer(seed: int) -> None:
+    """The domain path's shortcuts decide as scanning every invalid plan would.
+
+    A cover of the model (or of a generalisation the preconditions hide) is
+    ruled out by the index exactly when some plan answered invalid lies in
+    it; a generalisation passed over for the forced precedences has no
+    valid plan of its own; and those precedences hold in every valid plan.
+    """
+    from templan import active
+    from templan.domain import Domain
+    from test_domain_counting import simulate
+
+    spec, target, _, first = _precondition_case(seed)
+    session = TeachingSession(first, domain=Domain.from_dict(spec))
+    need = session._need()
+    index = session._start.index
+    every = [p for p in itertools.permutations(spec["actions"]) if simulate(spec, p)]
+    for plan in every:
+        pos = {a: i for i, a in enumerate(plan)}
+        for name in plan:
+            y = index[name]
+            for x in range(len(plan)):
+                if need[y] >> x & 1:
+                    assert pos[session._start.names[x]] < pos[name]
+    checked = {"cover": 0, "above": 0, "hidden": 0}
+
+    def rejected_in(model: TEM) -> bool:
+        return any(model.accepts(r) for r in session.rejected)
+
+    original_open = session._open_domain_plan
+
+    def open_plan(witness: active._Witness, plan: tuple[str, ...]) -> tuple[str, ...] | None:
+        cover = session._model.copy()
+        cover.add(plan)
+        out = original_open(witness, plan)
+        if rejected_in(cover):
+            assert out is None
+        checked["cover"] += 1
+        return out
+
+    original_unseen = session._next_unseen
+
+    def next_unseen(cover: TEM | tuple[str, ...]) -> active.Question | None:
+        if isinstance(cover, tuple):  # a cover put aside as its plan
+            plan, cover = cover, session._model.copy()
+            cover.add(plan)
+        tree = cover._require()
+        view = active._CoverView(tree, session._index, session._order_index(), session._flip)
+        for number, cand in enumerate(active._candidates(tree)):
+            if number >= active._UNSEEN_LOOK:
+                break
+            witness = active._witness(tree, session._start, cand)
+            above = cover.copy()
+            above.add(tuple(tree.names[i] for i in witness.order(tree.n)))
+            dead = rejected_in(above)
+            killers = view.killers(witness)
+            if killers is None:
+                lying = {i for i, r in enumerate(session._index.rplans) if above.accepts(r)}
+                assert lying <= set(view.suspects(witness))
+            else:
+                assert bool(killers) == dead, (str(cover), cand)
+            checked["above"] += 1
+            if active._hidden_cover(tree, cand, need):
+                assert not any(
+                    simulate(spec, p) for p in above.plans() if not cover.accepts(p)
+                ), (str(cover), cand)
+                checked["hidden"] += 1
+        return original_unseen(cover)
+
+    session._open_domain_plan = open_plan  # type: ignore[method-assign]
+    session._next_unseen = next_unseen  # type: ignore[method-assign]
+    while (q := session.propose()) is not None:
+        session.answer(target.accepts(q.plan) and simulate(spec, q.plan))
+    assert checked["cover"] > 0
