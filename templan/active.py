@@ -813,6 +813,8 @@ _SEARCH_KINDS = frozenset({"reverse", "reorder", "split"})
 _HIDDEN_SCALE = 36.0
 #: With a domain: how many generalisations of a hidden one to try.
 _UNSEEN_LOOK = 30
+#: With a domain: how many steps above the model a dissolved group is looked for.
+_UNSEEN_DEPTH = 3
 #: Rechecks at the end: ruled-out generalisations of the final model whose
 #: key (minus the log of their prior) is at most this are asked again.
 _RECHECK_KEY = 4.0
@@ -977,6 +979,7 @@ class TeachingSession:
         self._orders: _Orders | None = None
         self._hidden_of: dict[tuple[Any, ...], bool] = {}
         self._hidden_cands: list[tuple[tuple[int, ...], _Candidate]] = []
+        self._further: tuple[Tree | None, set[str]] = (None, set())
         self.ask_for_demos = bool(ask_for_demos)
         self._verify = bool(verify)
         self._start_model = model.copy()
@@ -1349,7 +1352,7 @@ class TeachingSession:
         self._heap = heap
         self._merges = merges
         self._last_region: tuple[int, int] | None = None
-        self._unseen: list[TEM | tuple[str, ...]] = []  # covers (or their plans) hidden
+        self._unseen: list[TEM | tuple[str, ...] | _Deeper] = []  # hidden covers (or plans)
 
     def _k_demos(self) -> int:
         """Demos seen: performed in the session, or those of the model it started from."""
@@ -1437,7 +1440,7 @@ class TeachingSession:
             return None
         return self._next_check()
 
-    def _next_unseen(self, cover: TEM | tuple[str, ...]) -> Question | None:
+    def _next_unseen(self, cover: TEM | tuple[str, ...] | _Deeper) -> Question | None:
         """A question one step above a generalisation the preconditions hide.
 
         `cover` adds no plan the domain allows, so asking about it is
@@ -1455,8 +1458,20 @@ class TeachingSession:
         valid plan and is passed over without counting.  So each one costs
         O(n) and, only when it may have a new valid plan, one learning step
         and a count of its valid plans (kept per model).
+
+        A generalisation that dissolves a group and adds no valid plan
+        either is put aside in turn, and only its own dissolved groups are
+        tried, up to :data:`_UNSEEN_DEPTH` steps above the model: in
+        robot_kitting, ``{<gear_large...> <base_plate...>}`` beside
+        ``[<motor...> <gear_small...> <shaft...>]`` becomes one u-group of
+        the five only after the two are made one r-group (hidden: the motor
+        needs the base plate) and both are dissolved into it.
         """
-        if isinstance(cover, tuple):  # a plan of it: the cover is the model with it
+        entry = cover
+        depth = 1
+        if isinstance(cover, _Deeper):
+            depth, cover = cover.depth, cover.cover
+        elif isinstance(cover, tuple):  # a plan of it: the cover is the model with it
             shown = cover
             cover = self._model.copy()
             cover.add(shown)
@@ -1471,6 +1486,8 @@ class TeachingSession:
             if number >= _UNSEEN_LOOK:
                 break
             if cand[0] != "C":
+                if depth > 1:
+                    continue  # further up, only dissolved groups
                 key = (_signature(tree, cand[1]), *cand[:1], *cand[2:])
                 surely = hidden.get(key)
                 if surely is None:
@@ -1493,6 +1510,8 @@ class TeachingSession:
                     continue
             plan = self._fresh_plan(above, self._model)
             if plan is None:
+                if cand[0] == "C" and depth < _UNSEEN_DEPTH:
+                    self._look_further(above, depth + 1)
                 continue
             base = _question(tree, witness, len(self._history) + 1)
             question = _reworded(base, plan)
@@ -1500,9 +1519,25 @@ class TeachingSession:
             self._last_region = None
             self._pending = question
             self._pending_witness = witness
-            self._unseen.insert(0, cover)  # after a "no", its other generalisations
+            self._unseen.insert(0, entry)  # after a "no", its other generalisations
             return question
         return None
+
+    def _look_further(self, above: TEM, depth: int) -> None:
+        """Put `above` aside too, if the domain leaves it no plan of its own (once per model)."""
+        try:
+            if self._count(above) != self._domain_count():
+                return  # it has some: the sampling missed them, or they were asked
+        except TemplanError:
+            return
+        tree, seen = self._further
+        if tree is not self._tree:
+            seen = set()
+            self._further = (self._tree, seen)
+        key = above.notation()
+        if key not in seen:
+            seen.add(key)
+            self._unseen.append(_Deeper(above, depth))
 
     def _open_witnesses(self) -> Iterator[_Witness]:
         """Every open question of the current model, in order (for suggest_demos)."""
@@ -2049,6 +2084,16 @@ def _check_domain(domain: Domain, tree: Tree, shown: Sequence[tuple[str, ...]]) 
         verdict = _with_model(domain, learn([plan])).validate(plan)
         if not verdict:
             raise DemoError(f"the demo breaks the domain's preconditions: {verdict.problems[0]}")
+
+
+class _Deeper:
+    """A model more than one step above the current one, put aside (see ``_next_unseen``)."""
+
+    __slots__ = ("cover", "depth")
+
+    def __init__(self, cover: TEM, depth: int):
+        self.cover = cover
+        self.depth = depth
 
 
 class _Orders:

@@ -718,8 +718,9 @@ def _precondition_case(seed: int) -> tuple[dict, TEM, list[tuple[str, ...]], lis
 @pytest.mark.parametrize("seed", range(40))
 def test_with_a_domain_sessions_match_brute_force(seed: int) -> None:
     """Every plan asked keeps the preconditions; the session ends at the task's valid plans."""
-    from templan.domain import Domain
     from test_domain_counting import simulate
+
+    from templan.domain import Domain
 
     spec, target, valid, first = _precondition_case(seed)
     session = TeachingSession(first, domain=Domain.from_dict(spec))
@@ -746,9 +747,10 @@ def test_with_a_domain_the_look_ups_agree_with_a_scan_of_every_answer(seed: int)
     it; a generalisation passed over for the forced precedences has no
     valid plan of its own; and those precedences hold in every valid plan.
     """
+    from test_domain_counting import simulate
+
     from templan import active
     from templan.domain import Domain
-    from test_domain_counting import simulate
 
     spec, target, _, first = _precondition_case(seed)
     session = TeachingSession(first, domain=Domain.from_dict(spec))
@@ -780,10 +782,14 @@ def test_with_a_domain_the_look_ups_agree_with_a_scan_of_every_answer(seed: int)
 
     original_unseen = session._next_unseen
 
-    def next_unseen(cover: TEM | tuple[str, ...]) -> active.Question | None:
-        if isinstance(cover, tuple):  # a cover put aside as its plan
-            plan, cover = cover, session._model.copy()
-            cover.add(plan)
+    def next_unseen(entry: TEM | tuple[str, ...] | active._Deeper) -> active.Question | None:
+        if isinstance(entry, active._Deeper):  # further up
+            cover = entry.cover
+        elif isinstance(entry, tuple):  # a cover put aside as its plan
+            cover = session._model.copy()
+            cover.add(entry)
+        else:
+            cover = entry
         tree = cover._require()
         view = active._CoverView(tree, session._index, session._order_index(), session._flip)
         for number, cand in enumerate(active._candidates(tree)):
@@ -801,11 +807,10 @@ def test_with_a_domain_the_look_ups_agree_with_a_scan_of_every_answer(seed: int)
                 assert bool(killers) == dead, (str(cover), cand)
             checked["above"] += 1
             if active._hidden_cover(tree, cand, need):
-                assert not any(
-                    simulate(spec, p) for p in above.plans() if not cover.accepts(p)
-                ), (str(cover), cand)
+                new = [p for p in above.plans() if not cover.accepts(p)]
+                assert not any(simulate(spec, p) for p in new), (str(cover), cand)
                 checked["hidden"] += 1
-        return original_unseen(cover)
+        return original_unseen(entry)
 
     session._open_domain_plan = open_plan  # type: ignore[method-assign]
     session._next_unseen = next_unseen  # type: ignore[method-assign]
