@@ -980,6 +980,7 @@ class TeachingSession:
         self._hidden_of: dict[tuple[Any, ...], bool] = {}
         self._hidden_cands: list[tuple[tuple[int, ...], _Candidate]] = []
         self._further: tuple[Tree | None, set[str]] = (None, set())
+        self._prefixes: dict[tuple[int, int, int], list[tuple[float, _Candidate]]] = {}
         self.ask_for_demos = bool(ask_for_demos)
         self._verify = bool(verify)
         self._start_model = model.copy()
@@ -1482,9 +1483,7 @@ class TeachingSession:
         pos = self._index.pos
         from .check import accepts_positions
 
-        for number, cand in enumerate(_candidates(tree)):
-            if number >= _UNSEEN_LOOK:
-                break
+        for cand in _first_candidates(tree, _UNSEEN_LOOK, self._prefixes):
             if cand[0] != "C":
                 if depth > 1:
                     continue  # further up, only dissolved groups
@@ -2086,6 +2085,48 @@ def _check_domain(domain: Domain, tree: Tree, shown: Sequence[tuple[str, ...]]) 
             raise DemoError(f"the demo breaks the domain's preconditions: {verdict.problems[0]}")
 
 
+def _first_candidates(
+    tree: Tree, limit: int, prefixes: dict[tuple[int, int, int], list[tuple[float, _Candidate]]]
+) -> Iterator[_Candidate]:
+    """The first `limit` candidates of :func:`_candidates`, in the same order, faster.
+
+    A group's candidates depend only on its kind and number of children,
+    so the first `limit` of each (kind, k) are made once (`prefixes`, kept
+    by the caller) and merged by key, ties to the earlier group as there.
+    O(groups + limit log groups).
+    """
+    kind, children, parent = tree.kind, tree.children, tree.parent
+    heap: list[tuple[float, int, int, list[tuple[float, _Candidate]], int]] = []
+    rank = 0
+    for v in tree.preorder:
+        kids = children[v]
+        assert kids is not None
+        k = len(kids)
+        if kind[v] == S or (kind[v] == R and k >= 3):
+            items = prefixes.get((kind[v], k, limit))
+            if items is None:
+                stream = _s_group_candidates(0, k) if kind[v] == S else _r_group_candidates(0, k)
+                items = prefixes[(kind[v], k, limit)] = list(itertools.islice(stream, limit))
+            if items:
+                heap.append((items[0][0], rank, 0, items, v))
+            rank += 1
+        p = parent[v]
+        if p >= 0 and _full(tree, v) and _full(tree, p):
+            heap.append((_MERGE_KEY, rank, 0, [(_MERGE_KEY, ("C", 0, 0, 0, ()))], v))
+            rank += 1
+    heapq.heapify(heap)
+    for _ in range(limit):
+        if not heap:
+            return
+        _, r, at, items, v = heap[0]
+        typ, _, a, b, cuts = items[at][1]
+        yield (typ, v, a, b, cuts)
+        if at + 1 < len(items):
+            heapq.heapreplace(heap, (items[at + 1][0], r, at + 1, items, v))
+        else:
+            heapq.heappop(heap)
+
+
 class _Deeper:
     """A model more than one step above the current one, put aside (see ``_next_unseen``)."""
 
@@ -2166,26 +2207,50 @@ class _CoverView:
     orders are worked out once per group, :class:`_Orders`).
     """
 
-    __slots__ = ("broken", "by_cuts", "empty", "index", "inside", "orders", "tree")
+    __slots__ = ("broken", "by_cuts", "empty", "index", "inside", "opened", "orders", "tree")
 
     def __init__(self, tree: Tree, index: _Index, orders: _Orders, flips: Sequence[bool]):
         self.tree = tree
         self.index = index
         self.orders = orders
         mine = _flips(tree)
-        opened = {b for b in range(1, tree.n) if mine[b] and not flips[b]}
-        self.by_cuts: dict[frozenset[int], list[int]] = {}
-        self.empty: list[int] = []
-        for i, nf in enumerate(index.non_flip):
-            rest = nf - opened if opened else nf
-            if rest:
-                self.by_cuts.setdefault(frozenset(rest), []).append(i)
-            else:
-                self.empty.append(i)
+        self.opened = [b for b in range(1, tree.n) if mine[b] and not flips[b]]
+        self.by_cuts: dict[frozenset[int], list[int]] | None = None
+        self.empty: list[int] | None = None
         # Plans the current model accepts (a "no" to a confirming question).
         # No other invalid plan lies in `tree`: see _next_unseen.
         self.inside = bool(index.breaking(frozenset()))
         self.broken: dict[frozenset[tuple[int, int]], list[int]] | None = None
+
+    def _with_rest(self, cuts: frozenset[int]) -> list[int]:
+        """The invalid plans whose ``N`` relative to `tree` is `cuts`.
+
+        Their ``N`` relative to the current model is `cuts` and some of the
+        boundaries `tree` opens: the index's buckets of those, when `tree`
+        opens a few (as a cover does), else one pass over every plan.
+        """
+        index, opened = self.index, self.opened
+        if len(opened) <= 6:
+            out: list[int] = []
+            if not cuts:
+                out.extend(index.broken_of)  # the plans with an empty N
+            for size in range(len(opened) + 1):
+                for extra in itertools.combinations(opened, size):
+                    key = cuts.union(extra)
+                    if key:
+                        out.extend(index.by_cuts.get(key, ()))
+            return out
+        if self.by_cuts is None:
+            self.by_cuts = {}
+            mine = set(opened)
+            for i, nf in enumerate(index.non_flip):
+                self.by_cuts.setdefault(frozenset(nf - mine), []).append(i)
+        return self.by_cuts.get(cuts, [])
+
+    def _empty(self) -> list[int]:
+        if self.empty is None:
+            self.empty = self._with_rest(frozenset())
+        return self.empty
 
     def killers(self, witness: _Witness) -> list[int] | None:
         """An invalid plan in the cover of `witness` (a list of one), or none.
@@ -2199,9 +2264,9 @@ class _CoverView:
         typ = witness.cand[0]
         v = witness.cand[1]
         if typ == "A":
-            bucket = self.by_cuts.get(frozenset(lo for lo, _ in witness.blocks[1:]), [])
+            bucket = self._with_rest(frozenset(lo for lo, _ in witness.blocks[1:]))
         elif typ == "B":
-            bucket = self.empty
+            bucket = self._empty()
         else:
             return None
         if not bucket:
@@ -2229,7 +2294,7 @@ class _CoverView:
             start, end = tree.start, tree.end
             pos = self.index.pos
             self.broken = {}
-            for i in self.empty:
+            for i in self._empty():
                 key = frozenset((start[v], end[v]) for v in broken_nodes(tree, pos[i]))
                 self.broken.setdefault(key, []).append(i)
         w = witness.cand[1]
