@@ -814,7 +814,7 @@ _HIDDEN_SCALE = 36.0
 #: With a domain: how many generalisations of a hidden one to try.
 _UNSEEN_LOOK = 30
 #: With a domain: how many steps above the model a dissolved group is looked for.
-_UNSEEN_DEPTH = 3
+_UNSEEN_DEPTH = 2
 #: Rechecks at the end: ruled-out generalisations of the final model whose
 #: key (minus the log of their prior) is at most this are asked again.
 _RECHECK_KEY = 4.0

@@ -817,3 +817,16 @@ def test_with_a_domain_the_look_ups_agree_with_a_scan_of_every_answer(seed: int)
     while (q := session.propose()) is not None:
         session.answer(target.accepts(q.plan) and simulate(spec, q.plan))
     assert checked["cover"] > 0
+
+
+def test_the_first_candidates_of_a_hidden_cover_come_in_the_order_of_all_candidates() -> None:
+    """The per-shape prefixes merged (what a hidden cover's generalisations use) = the full stream."""
+    from templan.active import _candidates, _first_candidates
+
+    rng = random.Random(5)
+    prefixes: dict = {}
+    for _ in range(400):
+        tree = parse(ref_text(random_model(rng, rng.randint(2, 25))))._require()
+        limit = rng.choice([1, 5, 30])
+        want = list(itertools.islice(_candidates(tree), limit))
+        assert list(_first_candidates(tree, limit, prefixes)) == want
