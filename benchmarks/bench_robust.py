@@ -1,26 +1,44 @@
-"""Robust learning: recovery of injected faults, false alarms on clean data, timings.
+"""Robust learning on injections it draws itself: outliers, floaters, variants, clean data.
 
-Run ``python benchmarks/bench_robust.py`` (about 10 minutes; ``--quick`` for a
-smaller run).  Writes ``benchmarks/results/robust_*.csv`` and prints tables.
+Run ``python benchmarks/bench_robust.py`` (``--quick`` for a smaller run,
+``--captaincook PATH`` to add real recordings, see below).  Writes
+``benchmarks/results/robust_*.csv`` and prints one table per experiment,
+reported per number of clean demos K.
 
-Experiments (every trial seeded, so reruns give the same numbers):
+Targets are drawn at random: 10 to 40 actions, from three generators
+(``random_models.random_tem`` with fan-out 2-6 and 3-8, and the test suite's
+``strategies.random_model``), and the clean demos of each data set either
+uniformly (``model.sample``) or by lazy traversal (uniform among the valid
+next actions), half and half.  Every trial is seeded.
 
-* floating: TESTER's demos with one new action ``X`` inserted at a uniformly
-  random position of every demo; recovered = ``floating == ("X",)`` and the
-  core equals TESTER.  With the 3 TESTER demos as given, and with 1 or 7
-  extra demos drawn uniformly from TESTER.
-* growth: 1..5 floating actions inserted the same way.
-* outliers: 10 demos drawn uniformly from TESTER, j of them with two
-  actions swapped (so that TESTER rejects it); named = ``learn(demos,
-  outliers=j)`` sets aside exactly those demos.
-* clean: no fault at all; how often a floater or a suspect demo is reported.
-* time: ``learn_robust`` on TESTER + X, ``diagnose_demos`` on ten demos, and
-  ``learn(demos, floating="auto")`` on random models of n actions.
+* outliers: K clean demos (5..10) plus one mistaken demo at a random place:
+  a random permutation of the actions, or a clean plan with two actions
+  swapped (resampled until the target rejects it); found = ``learn(demos,
+  outliers=1)`` sets aside exactly that demo.
+* floaters: K clean demos (3..10), one new action inserted at a uniformly
+  random position of every demo; found = ``learn(demos,
+  floating="auto").floating == ("X",)``.
+* clean: K clean demos (2..10), nothing injected: how often a demo is set
+  aside (``outliers=1``) or an action called floating.
+* variants: ``learn_variants(demos, optional="auto")`` on clean demos (one
+  variant, the plain model), with one optional action left out of some
+  demos (one variant, that action optional, the core the model of the other
+  actions), and on two tasks with different actions (two variants).
+* TESTER: one floating action inserted into TESTER's three demos (and
+  into them plus 1 or 7 drawn from TESTER), as before.
+* real recordings (``--captaincook PATH``, a checkout of the public
+  CaptainCook4D annotations repository, github.com/CaptainCook4D/annotations):
+  for each recipe, the recordings without errors whose steps are exactly
+  the recipe's, the ones that respect the recipe's task graph: how many
+  robust learning sets aside or calls floating, and the share of task-graph
+  orders (drawn at random) the plain and the robust model accept.
+* time: ``learn_robust`` and ``diagnose_demos`` on TESTER and random models.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import random
 import sys
 import time
@@ -29,11 +47,11 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
-from templan import learn, parse
+from templan import TEM, learn, parse
 from templan._reference import ref_text
-from templan.robust import diagnose_demos, learn_robust
+from templan.robust import diagnose_demos, learn_robust, learn_variants
 
-from harness import fit_exponent, time_call, write_csv
+from harness import fit_exponent, machine, time_call, write_csv
 from random_models import random_tem
 
 TESTER_FILE = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "tester_demos.txt"
@@ -50,6 +68,52 @@ def tester_demos() -> list[list[str]]:
     return [line.split() for line in text.splitlines() if line.strip()]
 
 
+# -- drawing data ------------------------------------------------------------------------
+def random_target(rng: random.Random, lo: int = 10, hi: int = 40) -> TEM:
+    """A random model of lo..hi actions from one of three generators."""
+    from strategies import random_model
+
+    n = rng.randint(lo, hi)
+    g = rng.random()
+    if g < 0.4:
+        return random_tem(n, rng=rng)
+    if g < 0.6:
+        return random_tem(n, fanout=(3, 8), rng=rng)
+    return parse(ref_text(random_model(rng, n)))
+
+
+def lazy(model: TEM, rng: random.Random) -> tuple[str, ...]:
+    """A plan by lazy traversal: uniform among the valid next actions at every step."""
+    ex = model.executor()
+    while not ex.done:
+        ex.step(rng.choice(ex.valid_next()))
+    return ex.prefix
+
+
+def clean_demos(model: TEM, k: int, rng: random.Random) -> list[tuple[str, ...]]:
+    """`k` plans of `model`, all uniform or all by lazy traversal (a coin decides)."""
+    if rng.random() < 0.5:
+        return [tuple(model.sample(rng)) for _ in range(k)]
+    return [lazy(model, rng) for _ in range(k)]
+
+
+def permutation_outlier(model: TEM, rng: random.Random) -> tuple[str, ...]:
+    while True:
+        d = list(model.actions)
+        rng.shuffle(d)
+        if not model.accepts(d):
+            return tuple(d)
+
+
+def swap_outlier(demo: tuple[str, ...], model: TEM, rng: random.Random) -> tuple[str, ...]:
+    while True:
+        d = list(demo)
+        i, j = rng.sample(range(len(d)), 2)
+        d[i], d[j] = d[j], d[i]
+        if not model.accepts(d):
+            return tuple(d)
+
+
 def inject(demos: list[list[str]], names: list[str], rng: random.Random) -> list[list[str]]:
     out = []
     for d in demos:
@@ -60,82 +124,114 @@ def inject(demos: list[list[str]], names: list[str], rng: random.Random) -> list
     return out
 
 
-def swap(demo: list[str], model: object, rng: random.Random) -> list[str]:
-    while True:
-        d = list(demo)
-        i, j = rng.sample(range(len(d)), 2)
-        d[i], d[j] = d[j], d[i]
-        if not model.accepts(d):  # type: ignore[attr-defined]
-            return d
-
-
-def floating(trials: int, extra: int, n_float: int, seed: int) -> tuple[int, int, int]:
-    """(recovered, a wrong action named floating, a floater missed) over `trials`."""
-    base = tester_demos()
-    target = learn(base)
-    names = [f"X{i}" if n_float > 1 else "X" for i in range(n_float)]
-    recovered = wrong = missed = 0
-    for t in range(trials):
-        rng = random.Random(seed * 100_003 + t)
-        demos = base + [list(target.sample(rng)) for _ in range(extra)]
-        model = learn(inject(demos, names, rng), floating="auto")
-        found = set(model.floating)
-        recovered += found == set(names) and model.core == target
-        wrong += bool(found - set(names))
-        missed += bool(set(names) - found)
-    return recovered, wrong, missed
-
-
-def outliers(trials: int, n_bad: int, seed: int, n_demos: int = 10) -> tuple[int, int]:
-    """(exactly the mistaken demos set aside, some clean demo set aside)."""
-    target = learn(tester_demos())
-    named = wrong = 0
-    for t in range(trials):
-        rng = random.Random(seed * 100_003 + t)
-        demos = [list(target.sample(rng)) for _ in range(n_demos)]
-        bad = set(rng.sample(range(n_demos), n_bad))
-        for b in bad:
-            demos[b] = swap(demos[b], target, rng)
-        model = learn(demos, outliers=n_bad)
-        got = {v.demo for v in model.report.outliers}
-        named += got == bad
-        wrong += bool(got - bad)
-    return named, wrong
-
-
-def clean(sets: int, seed: int) -> list[tuple[str, int, int, int]]:
-    """(regime, data sets, with a floater, with a suspect demo)."""
-    from strategies import random_model
-
+# -- experiments -------------------------------------------------------------------------
+def outliers(trials: int, seed: int) -> list[tuple[object, ...]]:
+    """Per K: (K, kind, trials, found, a clean demo set aside)."""
     rows = []
-    rng = random.Random(seed)
-    regimes = {
-        "TESTER (3 demos)": lambda: tester_demos(),
-        "small models, 1-6 demos": lambda: _small(rng, random_model),
-        "models of 10-150 actions, 2-8 demos": lambda: _big(rng),
-        "teaching sets, 3-14 actions": lambda: parse(
-            ref_text(random_model(rng, rng.randint(3, 14)))
-        ).teaching_set(),
-    }
-    for name, make in regimes.items():
-        count = 1 if name.startswith("TESTER") else sets
-        floaters = suspects = 0
-        for _ in range(count):
-            demos = make()
-            floaters += bool(learn_robust(demos).floating)
-            suspects += bool(diagnose_demos(demos).suspects)
-        rows.append((name, count, floaters, suspects))
+    for k in range(5, 11):
+        counts = {"permutation": [0, 0], "swap": [0, 0]}
+        for t in range(trials):
+            rng = random.Random(seed * 1_000_003 + 1000 * k + t)
+            target = random_target(rng)
+            demos = clean_demos(target, k, rng)
+            at = rng.randrange(k + 1)
+            for kind in counts:
+                if kind == "permutation":
+                    bad = permutation_outlier(target, rng)
+                else:
+                    bad = swap_outlier(clean_demos(target, 1, rng)[0], target, rng)
+                data = demos[:at] + [bad] + demos[at:]
+                got = {v.demo for v in learn(data, outliers=1).report.outliers}
+                counts[kind][0] += got == {at}
+                counts[kind][1] += bool(got - {at})
+        for kind, (found, wrong) in counts.items():
+            rows.append((k, kind, trials, found, wrong))
     return rows
 
 
-def _small(rng: random.Random, random_model: object) -> list[tuple[str, ...]]:
-    m = parse(ref_text(random_model(rng, rng.randint(1, 9))))  # type: ignore[operator]
-    return [m.sample(rng) for _ in range(rng.randint(1, 6))]
+def floaters(trials: int, seed: int) -> list[tuple[object, ...]]:
+    """Per K: (K, trials, found, another action named, the floater missed)."""
+    rows = []
+    for k in (3, 4, 5, 6, 8, 10):
+        found = wrong = missed = 0
+        for t in range(trials):
+            rng = random.Random(seed * 1_000_003 + 1000 * k + t)
+            target = random_target(rng)
+            demos = inject([list(d) for d in clean_demos(target, k, rng)], ["X"], rng)
+            got = set(learn(demos, floating="auto").floating)
+            found += got == {"X"}
+            wrong += bool(got - {"X"})
+            missed += "X" not in got
+        rows.append((k, trials, found, wrong, missed))
+    return rows
 
 
-def _big(rng: random.Random) -> list[tuple[str, ...]]:
-    m = random_tem(rng.randint(10, 150), fanout=rng.choice([(2, 6), (3, 8)]), rng=rng)
-    return [m.sample(rng) for _ in range(rng.randint(2, 8))]
+def clean(trials: int, seed: int) -> list[tuple[object, ...]]:
+    """Per K: (K, sets, with a demo set aside, with a floating action)."""
+    rows = []
+    for k in range(2, 11):
+        aside = floating = 0
+        for t in range(trials):
+            rng = random.Random(seed * 1_000_003 + 1000 * k + t)
+            target = random_target(rng)
+            demos = clean_demos(target, k, rng)
+            aside += bool(learn(demos, outliers=1).report.outliers)
+            floating += bool(learn(demos, floating="auto").floating)
+        rows.append((k, trials, aside, floating))
+    return rows
+
+
+def tester_floating(trials: int, extra: int, seed: int) -> tuple[int, int, int]:
+    """TESTER's demos (+ `extra` drawn from TESTER) with X: (found, wrong, missed)."""
+    base = tester_demos()
+    target = learn(base)
+    found = wrong = missed = 0
+    for t in range(trials):
+        rng = random.Random(seed * 100_003 + t)
+        demos = base + [list(target.sample(rng)) for _ in range(extra)]
+        model = learn(inject(demos, ["X"], rng), floating="auto")
+        got = set(model.floating)
+        found += got == {"X"} and model.core == target
+        wrong += bool(got - {"X"})
+        missed += "X" not in got
+    return found, wrong, missed
+
+
+def variants(trials: int, seed: int) -> list[tuple[object, ...]]:
+    """(case, trials, exact) for the three variant cases."""
+    rows = []
+    same = optional = two = 0
+    for t in range(trials):
+        rng = random.Random(seed * 1_000_003 + t)
+        target = random_target(rng)
+        demos = clean_demos(target, rng.randint(2, 8), rng)
+        (v, *more) = learn_variants(demos, optional="auto")
+        same += not more and v.model == learn(demos) and not v.optional
+        # one optional action: left out of some (not all) demos
+        x = rng.choice(target.actions)
+        k = rng.randint(3, 8)
+        full = clean_demos(target, k, rng)
+        lacking = set(rng.sample(range(k), rng.randint(1, k - 1)))
+        data = [tuple(a for a in d if a != x) if i in lacking else d for i, d in enumerate(full)]
+        got = list(learn_variants(data, optional="auto"))
+        core = learn([tuple(a for a in d if a != x) for d in data])
+        optional += (
+            len(got) == 1
+            and got[0].optional == (x,)
+            and got[0].model.core == core  # type: ignore[union-attr]
+            and all(got[0].model.accepts(d) for d in data)
+        )
+        # two tasks over different actions
+        other = random_target(rng)
+        names = {a: f"y{a}" for a in other.actions}
+        b = [tuple(names[a] for a in d) for d in clean_demos(other, 3, rng)]
+        mixed = demos + b
+        got = list(learn_variants(mixed, optional="auto"))
+        two += len(got) == 2 and got[0].model == learn(demos) and got[1].model == learn(b)
+    rows.append(("clean demos: one variant, the plain model", trials, same))
+    rows.append(("one action missing from some demos: it is optional", trials, optional))
+    rows.append(("two tasks with different actions: two variants", trials, two))
+    return rows
 
 
 def timings(quick: bool) -> list[tuple[str, int, float, float, float]]:
@@ -147,75 +243,217 @@ def timings(quick: bool) -> list[tuple[str, int, float, float, float]]:
     rows.append(("learn_robust TESTER+X (3 demos)", 126, *time_call(lambda: learn_robust(demos))))
     target = learn(base)
     ten = [list(target.sample(rng)) for _ in range(10)]
-    ten[4] = swap(ten[4], target, rng)
+    ten[4] = list(swap_outlier(tuple(ten[4]), target, rng))
+    diagnose_demos(ten)
     rows.append(("diagnose_demos, 10 TESTER demos", 125, *time_call(lambda: diagnose_demos(ten))))
-    sizes = [100, 1000, 10_000] if not quick else [100, 1000]
+    sizes = [100, 1000, 5000] if not quick else [100, 1000]
     for n in sizes:
         m = random_tem(n, rng=random.Random(n))
         r = random.Random(n + 1)
-        demos = inject([list(m.sample(r)) for _ in range(5)], ["X"], r)
-        learn(demos, floating="auto")
+        five = inject([list(m.sample(r)) for _ in range(5)], ["X"], r)
+        learn(five, floating="auto")
         rows.append(
             (
                 f"learn(floating='auto'), 5 demos, n={n}",
                 n,
-                *time_call(lambda: learn(demos, floating="auto"), repeat=3),
+                *time_call(lambda: learn(five, floating="auto"), repeat=3),
+            )
+        )
+    return rows
+
+
+# -- real recordings ------------------------------------------------------------------------
+def captaincook_recipes(
+    path: Path,
+) -> list[tuple[str, list[list[str]], dict[str, str], dict[str, set[str]]]]:
+    """Per recipe with 3+ usable recordings: (recipe, recordings, step labels, task graph).
+
+    The recordings are those without errors whose steps are exactly the
+    recipe's and respect its task graph, as lists of ``s<step id>``; the
+    graph maps each step id to the ids that must come before it.
+    """
+    import subprocess
+
+    def show(rel: str) -> str:
+        file = path / rel
+        if file.exists():
+            return file.read_text()
+        return subprocess.run(
+            ["git", "-C", str(path), "show", f"HEAD:{rel}"],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+
+    errors = json.loads(show("annotation_json/error_annotations.json"))
+    steps = json.loads(show("annotation_json/step_annotations.json"))
+    normal = {r["recording_id"] for r in errors if not r["is_error"]}
+    by_activity: dict[str, list[list[str]]] = {}
+    for rid, rec in steps.items():
+        if rid not in normal:
+            continue
+        order = [s["description"] for s in sorted(rec["steps"], key=lambda s: s["start_time"])]
+        by_activity.setdefault(rid.split("_")[0], []).append(order)
+    names = {}
+    for line in show("annotation_csv/activity_step_description.csv").splitlines()[1:]:
+        parts = line.split('","')
+        if len(parts) >= 2:
+            names[parts[0].strip('"')] = parts[1].strip('"')
+    out = []
+    for activity, recs in sorted(by_activity.items(), key=lambda kv: int(kv[0])):
+        recipe = names.get(activity, activity)
+        graph_file = f"task_graphs/{recipe.lower().replace(' ', '')}.json"
+        try:
+            graph = json.loads(show(graph_file))
+        except (subprocess.CalledProcessError, OSError, json.JSONDecodeError):
+            continue
+        labels = {k: v for k, v in graph["steps"].items() if v not in ("START", "END")}
+        by_text = {v: k for k, v in labels.items()}
+        after: dict[str, set[str]] = {k: set() for k in labels}
+        for a, b in graph["edges"]:
+            if str(a) in labels and str(b) in labels:
+                after[str(b)].add(str(a))
+        valid = []
+        for order in recs:
+            ids = [by_text.get(s) for s in order]
+            if None in ids or sorted(ids) != sorted(labels) or len(set(ids)) != len(ids):
+                continue  # repeated, missing or unknown steps
+            seen: set[str] = set()
+            ok = True
+            for x in ids:
+                if not after[x] <= seen:
+                    ok = False
+                seen.add(x)  # type: ignore[arg-type]
+            if ok:
+                valid.append([f"s{x}" for x in ids])
+        if len(valid) >= 3:
+            out.append((recipe, valid, labels, after))
+    return out
+
+
+def captaincook(path: Path, seed: int) -> list[tuple[object, ...]]:
+    """Per recipe: (recipe, recordings, set aside, floating, plain share, robust share)."""
+    rows = []
+    rng = random.Random(seed)
+    for recipe, valid, labels, after in captaincook_recipes(path):
+        plain = learn(valid)
+        robust = learn(valid, floating="auto", outliers=1)
+        orders = []
+        for _ in range(200):  # random linear extensions of the task graph
+            done: list[str] = []
+            left = set(labels)
+            while left:
+                ready = sorted(x for x in left if after[x] <= set(done))
+                pick = rng.choice(ready)
+                done.append(pick)
+                left.remove(pick)
+            orders.append([f"s{x}" for x in done])
+        rows.append(
+            (
+                recipe,
+                len(valid),
+                len(robust.report.outliers),
+                len(robust.floating),
+                round(sum(plain.accepts(o) for o in orders) / len(orders), 3),
+                round(sum(robust.accepts(o) for o in orders) / len(orders), 3),
             )
         )
     return rows
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer trials")
+    parser.add_argument("--captaincook", type=Path, help="a checkout of CaptainCook4D/annotations")
+    parser.add_argument("--only", help="run one experiment: outliers, floaters, clean, ...")
     args = parser.parse_args()
     quick = args.quick
     t0 = time.time()
+    print(machine())
 
-    trials = 30 if quick else 100
-    rows = []
-    print("floating: TESTER + one action at a random position of every demo")
-    print(f"{'demos':>6} {'trials':>6} {'recovered':>9} {'wrong':>6} {'missed':>6}")
-    for extra in (0, 1, 7):
-        rec, wrong, missed = floating(trials, extra, 1, seed=1)
-        rows.append((3 + extra, 1, trials, rec, wrong, missed))
-        print(f"{3 + extra:>6} {trials:>6} {rec:>9} {wrong:>6} {missed:>6}")
-    print("\ngrowth: k floating actions")
-    print(f"{'demos':>6} {'k':>3} {'trials':>6} {'recovered':>9} {'wrong':>6} {'missed':>6}")
-    growth_trials = 15 if quick else 40
-    for extra in (0, 7):
-        for k in (2, 3, 4, 5):
-            rec, wrong, missed = floating(growth_trials, extra, k, seed=10 + k)
-            rows.append((3 + extra, k, growth_trials, rec, wrong, missed))
-            print(f"{3 + extra:>6} {k:>3} {growth_trials:>6} {rec:>9} {wrong:>6} {missed:>6}")
-    write_csv(
-        "robust_floating", ["demos", "floating", "trials", "recovered", "wrong", "missed"], rows
-    )
+    def want(name: str) -> bool:
+        return args.only is None or args.only == name
 
-    rows = []
-    print("\noutliers: 10 TESTER demos, j with two actions swapped, learn(outliers=j)")
-    print(f"{'j':>3} {'trials':>6} {'named':>6} {'wrong':>6}")
-    for j in (1, 2, 3, 4):
-        n = (30 if quick else 100) if j == 1 else (10 if quick else 40)
-        named, wrong = outliers(n, j, seed=20 + j)
-        rows.append((j, n, named, wrong))
-        print(f"{j:>3} {n:>6} {named:>6} {wrong:>6}")
-    write_csv("robust_outliers", ["mistaken", "trials", "named", "wrong"], rows)
+    if want("outliers"):
+        trials = 20 if quick else 100
+        print(f"\noutliers: K clean demos + 1 mistaken, learn(outliers=1); {trials} sets per row")
+        print(f"{'K':>3} {'mistake':<12} {'found':>6} {'%':>6} {'clean set aside':>16}")
+        rows = outliers(trials, seed=1)
+        for k, kind, n, found, wrong in rows:
+            print(f"{k:>3} {kind:<12} {found:>6} {100 * found / n:>6.1f} {wrong:>16}")
+        for kind in ("permutation", "swap"):
+            found = sum(r[3] for r in rows if r[1] == kind)  # type: ignore[misc]
+            total = sum(r[2] for r in rows if r[1] == kind)  # type: ignore[misc]
+            print(f"    {kind}: {found} / {total} = {100 * found / total:.1f}% with K = 5..10")
+        write_csv("robust_outliers", ["clean_demos", "mistake", "sets", "found", "wrong"], rows)
 
-    print("\nclean data: how often something is reported")
-    rows = clean(100 if quick else 300, seed=3)
-    for name, count, floaters, suspects in rows:
-        print(f"  {name:<38} {count:>4} sets: {floaters} with a floater, {suspects} with a suspect")
-    write_csv("robust_clean", ["regime", "sets", "with_floater", "with_suspect"], rows)
+    if want("floaters"):
+        trials = 30 if quick else 150
+        print(
+            f"\nfloaters: K clean demos + X in every demo, floating='auto'; {trials} sets per row"
+        )
+        print(f"{'K':>3} {'found':>6} {'%':>6} {'other named':>12} {'missed':>7}")
+        rows = floaters(trials, seed=2)
+        for k, n, found, wrong, missed in rows:
+            print(f"{k:>3} {found:>6} {100 * found / n:>6.1f} {wrong:>12} {missed:>7}")
+        write_csv("robust_floating", ["clean_demos", "sets", "found", "wrong", "missed"], rows)
 
-    print("\ntimes (s): min, median, max")
-    rows = timings(quick)
-    for name, _n, lo, med, hi in rows:
-        print(f"  {name:<44} {lo:.4f} {med:.4f} {hi:.4f}")
-    scaling = [(n, med) for name, n, _, med, _ in rows if name.startswith("learn(")]
-    if len(scaling) >= 2:
-        print(f"  exponent of n: {fit_exponent(*zip(*scaling)):.2f}")
-    write_csv("robust_time", ["what", "n", "min_s", "median_s", "max_s"], rows)
+    if want("clean"):
+        trials = 30 if quick else 150
+        print(f"\nclean data: K clean demos, nothing injected; {trials} sets per row")
+        print(f"{'K':>3} {'demo set aside':>15} {'floater named':>14}")
+        rows = clean(trials, seed=3)
+        for k, n, aside, floating in rows:
+            print(
+                f"{k:>3} {aside:>8} ({100 * aside / n:.1f}%)"
+                f" {floating:>7} ({100 * floating / n:.1f}%)"
+            )
+        write_csv("robust_clean", ["clean_demos", "sets", "set_aside", "floating"], rows)
+
+    if want("variants"):
+        trials = 30 if quick else 200
+        print(f"\nvariants: learn_variants(optional='auto'); {trials} sets per row")
+        rows = variants(trials, seed=4)
+        for case, n, exact in rows:
+            print(f"  {case:<54} {exact:>4} / {n}")
+        write_csv("robust_variants", ["case", "sets", "exact"], rows)
+
+    if want("tester"):
+        trials = 30 if quick else 100
+        print("\nTESTER: one action X at a random position of every demo (found, wrong, missed)")
+        rows = []
+        for extra in (0, 1, 7):
+            found, wrong, missed = tester_floating(trials, extra, seed=1)
+            rows.append((3 + extra, trials, found, wrong, missed))
+            print(
+                f"  {3 + extra:>2} demos: {found} / {trials}, other named {wrong}, missed {missed}"
+            )
+        write_csv("robust_tester", ["demos", "trials", "found", "wrong", "missed"], rows)
+
+    if args.captaincook is not None and want("captaincook"):
+        print("\nreal recordings (CaptainCook4D): per recipe")
+        print(f"  {'recipe':<34} {'rec':>4} {'aside':>6} {'float':>6} {'plain':>6} {'robust':>7}")
+        rows = captaincook(args.captaincook, seed=5)
+        for recipe, n, aside, floating, plain, robust in rows:
+            print(f"  {recipe:<34} {n:>4} {aside:>6} {floating:>6} {plain:>6} {robust:>7}")
+        total = sum(r[1] for r in rows)  # type: ignore[misc]
+        aside = sum(r[2] for r in rows)  # type: ignore[misc]
+        print(f"  {len(rows)} recipes, {total} recordings, {aside} set aside")
+        write_csv(
+            "robust_captaincook",
+            ["recipe", "recordings", "set_aside", "floating", "plain_share", "robust_share"],
+            rows,
+        )
+
+    if want("time"):
+        print("\ntimes (s): min, median, max")
+        rows_t = timings(quick)
+        for name, _n, lo, med, hi in rows_t:
+            print(f"  {name:<44} {lo:.4f} {med:.4f} {hi:.4f}")
+        scaling = [(n, med) for name, n, _, med, _ in rows_t if name.startswith("learn(")]
+        if len(scaling) >= 2:
+            print(f"  exponent of n: {fit_exponent(*zip(*scaling)):.2f}")
+        write_csv("robust_time", ["what", "n", "min_s", "median_s", "max_s"], rows_t)
     print(f"\n{time.time() - t0:.0f} s in all")
 
 

@@ -9,32 +9,43 @@ chance.  So a candidate is judged by how much structure its removal restores
 
 Candidates.  Only a leaf child of a u-group of ``P = learn(demos)`` can
 restore anything (a child of an s- or r-group always sits between the same
-neighbours).  For such a leaf ``f`` of a u-group with ``k`` children, read
-every demo as the sequence of the ``k`` children (blocks) it passes through:
-the *quotient*.  The restored structure is
+neighbours).  For such a leaf ``f`` of a u-group with ``k`` children, the
+restored structure is measured over the u-group and its parent group
+``Q`` (the u-group alone when it is the root): read every demo as the
+sequence of ``Q``'s other children (single blocks) and the u-group's
+actions,
 
-    R(f) = log2 count(quotient model without f) - log2 count(model of the
-           quotient with f removed from every demo)
+    R(f) = log2 (count(S) / k) - log2 count(S without f)
 
-in bits: 0 when nothing is restored.  (Inside a block nothing changes, since
-``f`` never lands inside a sibling.)
+in bits, ``S`` the model of those sequences (``count(S) / k`` counts its
+plans with ``f`` deleted), 0 when nothing is restored.  A floating action breaks the groups
+of its neighbours wherever it lands, so its removal can restore groups that
+reach out of its u-group into the parent (``{<3 1> 4 [{5 6} F {0 10} 9 2]
+{7 8}}``: without ``F`` the children of its u-group line up with the
+parent's), which a measure inside the u-group alone misses.
 
 Chance.  If ``f`` were an ordinary member of a u-group whose arrangements
-the demos sample uniformly, the quotients would be ``K`` independent uniform
-permutations of ``k`` blocks, conditioned on having no common interval (the
-group is prime).  The p-value of ``R(f)`` is its tail probability under that
-null (``K`` distinct permutations), estimated by a fixed-seed simulation (so
-answers are reproducible) or, when it is small enough, bounded: ``R > 0``
-needs a common interval among the other ``m = k - 1`` blocks, and a union
-bound gives
+the demos sample uniformly, removing a member could restore structure only
+among the u-group's other children, and through them in its parent (when
+they happen to line up with it).  So the chance level of ``R`` is simulated
+on that system: the parent's other children as single blocks, arranged as
+its kind allows (in order; in order or reversed; in any order), the
+u-group's ``k`` children in uniform random order, conditioned on what the
+data show (``K`` distinct sequences, the u-group prime with ``k`` children,
+the parent of the same kind and size), and the statistic of a draw is the
+*largest* ``R`` over the u-group's leaf members, since the data are
+judged by their most restoring leaf.  Draws use fixed seeds (answers are reproducible)
+and are kept per system.  When it is small enough, a bound settles the
+answer instead: ``R > 0`` needs a common interval among the other ``m = k -
+1`` blocks, and a union bound gives
 
     P(R > 0) <= sum_{s=2}^{m-1} (m - s + 1) * ((m - s + 1) / C(m, s)) ** (K - 1)
 
 divided by the probability ``>= 1 - (the same bound for k)`` that the whole
-group is prime.  ``f`` is floating when its p-value is below ``alpha``; the
-most restoring significant candidate is taken first, then the search starts
-again without it.  ``K`` counts distinct quotients, so repeated demos add no
-evidence.
+group is prime, times the number of leaf members.  ``f`` is floating when
+its p-value is below ``alpha``; the most restoring significant candidate is
+taken first, then the search starts again without it.  ``K`` counts
+distinct sequences, so repeated demos add no evidence.
 """
 
 from __future__ import annotations
@@ -45,13 +56,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .._intervals import build_tree, combine, demo_flips, demo_generator, identity_generator
-from .._tree import LEAF, Tree, U
+from .._tree import LEAF, R, S, Tree, U
 from ..orders import count_tree
 
 __all__: list[str] = []  # internal module
 
 #: Simulated null values per (k, K): the values so far and the generator state.
-_NULL: dict[tuple[int, int], tuple[list[float], random.Random]] = {}
+_NULL: dict[tuple[int, ...], tuple[list[float], random.Random]] = {}
 _NAMES: list[str] = []
 
 
@@ -60,9 +71,12 @@ class Candidate:
     """One leaf of a u-group of the current model and what removing it restores."""
 
     action: str
-    bits: float  # R(f)
+    bits: float  # R(f), over the u-group's parent
     k: int  # children of its u-group
-    k_demos: int  # distinct quotients
+    k_demos: int  # distinct quotients (of the parent group, the u-group expanded)
+    parent: tuple[int, int, int] | None = None  # (kind, children, position class) of the parent
+    k_local: int = 0  # distinct quotients of the u-group itself (for the bound)
+    leaves: int = 1  # leaf children of its u-group (the candidates it competes with)
 
 
 # -- learning on small integer sequences (no validation: internal) --------------
@@ -128,49 +142,126 @@ def chance_bound(k: int, k_demos: int) -> float:
     return min(1.0, _union_bound(k - 1, k_demos) / prime)
 
 
-def _simulate_one(k: int, k_demos: int, rng: random.Random) -> float | None:
-    base = list(range(k))
-    if k_demos > math.factorial(min(k, 12)):
+def _system(
+    parent: tuple[int, int, int] | None, k: int, leaves: int
+) -> tuple[int, int, int, int, int]:
+    """(parent kind, parent children, position of the u-group, its children, its leaves)."""
+    if parent is None:
+        return (S, 1, 0, k, leaves)
+    kind, kq, where = parent
+    return (kind, kq, where, k, leaves)
+
+
+def _simulate_one(
+    shape: tuple[int, int, int, int, int], k_demos: int, rng: random.Random
+) -> float | None:
+    """One draw of the largest ``R(f)`` over the members ``f`` of an ordinary u-group.
+
+    The system is the u-group's parent: its other children are single
+    blocks, arranged as its kind allows (an s-group in order, an r-group in
+    order or reversed, a u-group in any order), and the u-group's ``k``
+    children are blocks in a uniform random order.  Draws are conditioned
+    on what the data show: `k_demos` distinct sequences, the u-group prime
+    with ``k`` children, the parent of the same kind and size; the
+    statistic is the largest ``R`` over the u-group's first `leaves`
+    members (the leaf children, which are the candidates in the data).
+    """
+    kind_q, kq, where, k, n_leaves = shape
+    n_q = kq - 1
+    n = n_q + k
+    possible = math.factorial(min(k, 12)) * (
+        math.factorial(min(kq, 12)) if kind_q == U else (2 if kind_q == R else 1)
+    )
+    if k_demos > possible:
         return None
     for _ in range(1000):
         seqs: list[list[int]] = []
         distinct: set[tuple[int, ...]] = set()
         while len(seqs) < k_demos:
-            d = base[:]
-            rng.shuffle(d)
+            outer = list(range(kq))
+            if kind_q == R and rng.random() < 0.5:
+                outer.reverse()
+            elif kind_q == U:
+                rng.shuffle(outer)
+            inner = list(range(k))
+            rng.shuffle(inner)
+            d: list[int] = []
+            for c in outer:
+                if c == where:
+                    d.extend(n_q + x for x in inner)
+                else:
+                    d.append(c if c < where else c - 1)
             if tuple(d) not in distinct:
                 distinct.add(tuple(d))
                 seqs.append(d)
-        t = tree_of(seqs)
-        root = t.root
-        kids = t.children[root]
-        if t.kind[root] == U and kids is not None and len(kids) == k:
-            return restored_bits(seqs, 0)
+        index = [0] * n
+        for i, a in enumerate(seqs[0]):
+            index[a] = i
+        rel = [[index[a] for a in d] for d in seqs]
+        t = tree_of(rel)
+        leaves = [index[n_q + x] for x in range(k)]
+        lo, hi = min(leaves), max(leaves)
+        if hi - lo + 1 != k:
+            continue
+        v = leaves[0]
+        while v >= 0 and not (t.start[v] == lo and t.end[v] == hi):
+            v = t.parent[v]
+        if v < 0 or t.kind[v] != U or len(t.children[v]) != k:  # type: ignore[arg-type]
+            continue
+        q = t.parent[v]
+        if kq > 1 and (q < 0 or t.kind[q] != kind_q or len(t.children[q]) != kq):  # type: ignore[arg-type]
+            continue
+        total = math.log2(count_tree(t) / k)
+        best = 0.0
+        for x in range(n_leaves):  # the most restoring leaf, as the data are judged
+            f = index[n_q + x]
+            rest = [[i if i < f else i - 1 for i in d if i != f] for d in rel]
+            best = max(best, total - math.log2(count_tree(tree_of(rest))))
+        return best
     return None  # the conditioning event is (nearly) impossible
 
 
-def p_value(bits: float, k: int, k_demos: int, alpha: float) -> float:
+def p_value(
+    bits: float,
+    k: int,
+    k_demos: int,
+    alpha: float,
+    parent: tuple[int, int, int] | None = None,
+    k_local: int | None = None,
+    leaves: int | None = None,
+) -> float:
     """The chance of restoring `bits` or more by accident (see the module notes).
 
-    Exact enough to compare with `alpha`: a bound when that settles it,
-    else a simulation with a fixed seed that stops as soon as the answer is
-    known (``p >= alpha``) or after ``2 / alpha`` draws.
+    `parent` is ``(kind, children, position class)`` of the u-group's
+    parent (None for the root) and `k_local` the number of distinct
+    quotients of the u-group itself (default `k_demos`); `leaves` the
+    number of its leaf children (default `k`), among which the most
+    restoring one is judged.  Exact enough to compare with `alpha`: a
+    bound when that settles it, else a simulation with a fixed seed that
+    stops as soon as the answer is known (``p >= alpha``) or after
+    ``2 / alpha`` draws.
     """
     if bits <= 1e-9:
         return 1.0
-    bound = chance_bound(k, k_demos)
-    if bound < alpha:
+    if leaves is None:
+        leaves = k
+    bound = min(1.0, leaves * chance_bound(k, k_demos if k_local is None else k_local))
+    if bound < alpha:  # a union bound over the leaf members
         return bound
-    key = (k, k_demos)
+    shape = _system(parent, k, leaves)
+    key = (*shape, k_demos)
     if key not in _NULL:
-        _NULL[key] = ([], random.Random(7919 * k + k_demos))
+        _NULL[key] = (
+            [],
+            random.Random(7919 * k + 104729 * shape[1] + 31 * shape[0] + 13 * leaves + k_demos),
+        )
     values, rng = _NULL[key]
     limit = max(100, math.ceil(2.0 / alpha))
     exceed = 0
     i = 0
     while i < limit:
         if i == len(values):
-            v = _simulate_one(k, k_demos, rng)
+            v = _simulate_one(shape, k_demos, rng)
             if v is None:
                 return 1.0
             values.append(v)
@@ -185,48 +276,141 @@ def p_value(bits: float, k: int, k_demos: int, alpha: float) -> float:
 # -- candidates ----------------------------------------------------------------------
 
 
+def _child_orders(tree: Tree, v: int, positions: Sequence[Sequence[int]]) -> list[list[int]]:
+    """For each demo, the indices (0..k-1) of v's children in the order it runs them."""
+    kids = tree.children[v]
+    assert kids is not None
+    start, end = tree.start, tree.end
+    out = []
+    for pos in positions:
+        firsts = [min(pos[start[c] : end[c] + 1]) for c in kids]
+        out.append(sorted(range(len(kids)), key=firsts.__getitem__))
+    return out
+
+
+def _quotient(tree: Tree, v: int, seq: Sequence[int], lo: int) -> list[int]:
+    """The children of `v` (as 0..k-1) in the order `seq` (v's actions, from `lo`) runs them."""
+    kids = tree.children[v]
+    assert kids is not None
+    block = {}
+    for j, c in enumerate(kids):
+        for i in range(tree.start[c], tree.end[c] + 1):
+            block[i - lo] = j
+    out: list[int] = []
+    for i in seq:
+        b = block[i]
+        if not out or out[-1] != b:
+            out.append(b)
+    return out
+
+
 def candidates(tree: Tree, orders: Sequence[Sequence[int]]) -> list[Candidate]:
     """Every leaf child of a u-group of `tree`, with its restored structure.
 
-    `orders` are the demos as reference indices of `tree`, in demo order.
-    O(K * sum of u-group sizes) plus the small quotient models.
+    `orders` are the demos as reference indices of `tree`, in demo order
+    (the first is the reference order itself).  The restored structure of
+    a leaf ``f`` is measured on the u-group and its parent group, as the
+    chance level is (``R(f)`` in the module notes): every demo read as the
+    sequence of the parent's other children (as single blocks) and the
+    u-group's actions, ``log2`` of the arrangements the demos allow with
+    ``f`` deleted, over those the demos without ``f`` allow.
+    Removing an ordinary member of a u-group can only restore structure
+    among the group's other children, by chance; removing a floating
+    action can also restore groups that reach out of its u-group (it broke
+    its neighbours' groups in the parent), so that is what tells them
+    apart.  (Inside the parent's other children nothing changes: ``f``
+    never lands in one.)
+
+    O(K (b + m)) per candidate, b the parent's children and m the size of
+    the u-group; the parents' orders are shared by their u-groups.
     """
     n = tree.n
-    kind, children, start, end = tree.kind, tree.children, tree.start, tree.end
+    kind, children = tree.kind, tree.children
     positions = []
     for order in orders:
         pos = [0] * n
         for p, i in enumerate(order):
             pos[i] = p
         positions.append(pos)
+    parent_of = tree.parent
     out: list[Candidate] = []
-    block = [0] * n
+    parent_orders: dict[int, list[list[int]]] = {}
     for v in tree.preorder:
         if kind[v] != U:
             continue
         kids = children[v]
         assert kids is not None
         leaves = [j for j, c in enumerate(kids) if kind[c] == LEAF]
-        if not leaves:
+        if not leaves or n <= 2:
             continue
-        lo, hi = start[v], end[v]
-        for j, c in enumerate(kids):
-            for i in range(start[c], end[c] + 1):
-                block[i] = j
-        seen: set[tuple[int, ...]] = set()
-        quotients: list[list[int]] = []
+        k = len(kids)
+        lo, size = tree.start[v], tree.end[v] - tree.start[v] + 1
+        # the u-group's own demos: its actions, renumbered from 0
+        inner = []
         for order, pos in zip(orders, positions):
-            first = min(pos[lo : hi + 1])
-            seq: list[int] = []
-            for i in order[first : first + hi - lo + 1]:
-                b = block[i]
-                if not seq or seq[-1] != b:
-                    seq.append(b)
+            first = min(pos[lo : lo + size])
+            inner.append([i - lo for i in order[first : first + size]])
+        local = {tuple(_quotient(tree, v, seq, lo)) for seq in inner}
+        q = parent_of[v]
+        parent: tuple[int, int, int] | None = None
+        if q < 0:
+            systems = inner
+            offset = 0
+        else:
+            sibs = children[q]
+            assert sibs is not None
+            at = sibs.index(v)
+            where = 0 if kind[q] == U or at in (0, len(sibs) - 1) else len(sibs) // 2
+            parent = (kind[q], len(sibs), where)
+            if q not in parent_orders:
+                parent_orders[q] = _child_orders(tree, q, positions)
+            offset = len(sibs) - 1  # the parent's other children are single blocks
+            systems = []
+            for outer, own in zip(parent_orders[q], inner):
+                seq: list[int] = []
+                for c in outer:
+                    if c == at:
+                        seq.extend(offset + i for i in own)
+                    else:
+                        seq.append(c if c < at else c - 1)
+                systems.append(seq)
+        distinct: list[list[int]] = []
+        seen: set[tuple[int, ...]] = set()
+        for seq in systems:
             key = tuple(seq)
             if key not in seen:
                 seen.add(key)
-                quotients.append(seq)
+                distinct.append(seq)
+        head = distinct[0]
+        ref = [0] * len(head)
+        for i, b in enumerate(head):
+            ref[b] = i
+        relabelled = [[ref[b] for b in seq] for seq in distinct]
+        whole = math.log2(count_tree(tree_of(relabelled)))
         for j in leaves:
-            bits = restored_bits(quotients, j)
-            out.append(Candidate(tree.names[kids[j]], bits, len(kids), len(quotients)))
+            rest = _without(relabelled, ref[offset + tree.start[kids[j]] - lo])
+            bits = whole - math.log2(k) - math.log2(count_tree(tree_of(rest)))
+            out.append(
+                Candidate(
+                    tree.names[kids[j]],
+                    max(bits, 0.0),
+                    k,
+                    len(distinct),
+                    parent,
+                    len(local),
+                    len(leaves),
+                )
+            )
+    return out
+
+
+def _without(orders: Sequence[Sequence[int]], f: int) -> list[list[int]]:
+    """The distinct demos with action `f` removed, renumbered ``0..n-2``."""
+    seen: set[tuple[int, ...]] = set()
+    out = []
+    for order in orders:
+        seq = tuple(i if i < f else i - 1 for i in order if i != f)
+        if seq not in seen:
+            seen.add(seq)
+            out.append(list(seq))
     return out

@@ -1,24 +1,63 @@
-"""Mistaken demos: which demos break groups that every other demo keeps.
+"""Mistaken demos: which demo stands out from the others, and how to fix it.
 
 For each demo ``k``, learn the model of all the *other* demos (``M_-k``) and
-list the groups of ``M_-k`` that demo ``k`` breaks (split apart, out of
-order, or an s-group reversed).  A clean demo can break some: it may be the
-only one that shows some freedom of the task.  A mistaken demo is one that a
-single small edit (swap two actions, move one) makes fit: the edit removes
-most of the widening the demo causes.  All ``K`` leave-one-out
-models cost O(K n) together: the generators of demos ``0..k-1`` and
-``k+1..K-1`` are combined from prefix and suffix tables.
+measure how much demo ``k`` widens it: ``b_k = log2 count(M) - log2
+count(M_-k)`` bits, ``M`` the model of every demo.  A clean demo may widen
+the model (it may be the only one that shows some freedom of the task), but
+clean demos are exchangeable: none of them is special.  A mistaken demo (a
+random order, two actions swapped) widens the model by many bits while the
+others widen it by little, so the test looks at the *gap* between the
+largest and the second largest widening, ``Z = b_(1) - b_(2)``; since a
+mistake widens the model the others are judged against, the three widest
+demos are also compared with the others judged without them (when three or
+more remain), and the smaller of the two references is used.
+
+Chance.  If every demo were a clean, uniformly drawn plan of ``M`` (the
+most specific model that could have produced all of them), how large would
+the gap be?  The plans of ``M`` arrange the children of every node
+independently: an s-group never varies, an r-group runs forwards or
+backwards with probability 1/2, a u-group of ``m`` children takes a
+uniform random arrangement.  The model learned from such demos keeps every
+node of ``M`` as a group, so ``b_k`` is a sum over the nodes of ``M`` of
+independent per-node terms: for an r-group, 1 bit when demo ``k`` is the
+only one with its orientation; for a u-group, the widening of ``m``
+uniform arrangements by the ``k``-th (simulated once per ``(m, K)`` with a
+fixed seed and kept).  Summing independent draws of these terms gives the
+chance distribution of ``Z`` (a few hundred fixed-seed draws, so answers
+are reproducible).
+
+A gap is not enough: a set of demos chosen to teach (a teaching set, or
+TESTER's three demos) has one demo that carries most of the structure, and
+its gap is large too.  So the demo with the largest widening is a
+*suspect* only when it also looks like a mistake:
+
+* a random order: its gap has a chance below ``alpha``, it widens the
+  others' model by at least ``min_bits``, and by at least half as much as a
+  uniformly random permutation does (a demo chosen to teach keeps most of
+  the task's groups, a random one almost none);
+* a slip: one edit (swap two actions at least two places apart, or move
+  one at least two places) removes at least 2 bits of its widening and
+  either 80% of it or all but the widest of the others' widenings, and its
+  gap has a chance below 0.05.  Two neighbours
+  trading places is how clean demos of a real task vary, so such an edit
+  alone does not make a demo a suspect.
+
+All ``K`` leave-one-out models cost O(K n) together: the generators of
+demos ``0..k-1`` and ``k+1..K-1`` are combined from prefix and suffix
+tables.  The suggested fix (swap two actions, or move one) is searched for
+the suspect only.
 """
 
 from __future__ import annotations
 
 import math
+import random
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 from .._intervals import build_tree, combine, demo_flips, demo_generator, identity_generator
-from .._tree import LEAF, R, S, Tree
+from .._tree import LEAF, R, S, Tree, U
 from ..learn import positions
 from ._free import short
 
@@ -55,6 +94,9 @@ class DemoVerdict:
         demo fit the others, in words; empty when none helps.
     bits_after : float
         The widening left after that edit.
+    chance : float or None
+        For a suspect, the chance that clean demos show a gap as large as
+        its own (see :func:`diagnose_demos`); None otherwise.
     """
 
     demo: int
@@ -63,6 +105,7 @@ class DemoVerdict:
     suspect: bool = False
     fix: str = ""
     bits_after: float = 0.0
+    chance: float | None = None
 
     @property
     def n_broken(self) -> int:
@@ -90,6 +133,7 @@ class DemoVerdict:
             "suspect": self.suspect,
             "fix": self.fix,
             "bits_after": round(self.bits_after, 3),
+            "chance": self.chance,
         }
 
 
@@ -286,11 +330,13 @@ def _repair(
     `bits` is how much adding the demo widens `tree`.  Edits tried: swap or
     move the action at the first position where the demo leaves the model,
     or at the first such position reading backwards, with any other
-    position (for more than 1000 actions, only with each other);
-    ``("swap", i, j)`` or ``("move", i, j)`` (the action at position i
-    moves to position j).  The edit that leaves the fewest broken groups
-    wins (ties: the first tried), then its widening is computed.  O(n^2),
-    or O(n) beyond 1000 actions.
+    position (up to :data:`_ALL_PAIRS` actions, every pair of positions;
+    beyond 1000 actions, only those two with each other); ``("swap", i,
+    j)`` or ``("move", i, j)`` (the action at position i moves to position
+    j).  The few edits that leave the fewest broken groups are kept, and the
+    one that leaves the least widening wins (ties: the first tried).
+    O(n^2) edits of O(n) each up to :data:`_ALL_PAIRS` actions, O(n^2) up to
+    1000, O(n) beyond.
     """
     from .._intervals import tree_generator
     from ..orders import count_tree
@@ -304,10 +350,12 @@ def _repair(
         return bits, None
     backward = _first_failure(_mirror(tree), [n - 1 - i for i in reversed(order)])
     p_backward = n - 1 - (backward or 0)
-    best_broken = len(broken_nodes(tree, pos))
-    best = None
+    start_broken = len(broken_nodes(tree, pos))
+    kept: list[tuple[int, int, tuple[str, int, int], list[int]]] = []
     tried: set[tuple[str, int, int]] = set()
-    ends = tuple(dict.fromkeys((p_forward, p_backward)))
+    ends: Sequence[int] = tuple(dict.fromkeys((p_forward, p_backward)))
+    if n <= _ALL_PAIRS:
+        ends = (*ends, *(p for p in range(n) if p not in ends))
     partners: Sequence[int] = range(n) if n <= _FULL_SEARCH else ends
     for p in ends:
         for q in partners:
@@ -323,99 +371,292 @@ def _repair(
                 else:
                     o.insert(move[2], o.pop(move[1]))
                 broken = len(broken_nodes(tree, _to_pos(o)))
-                if broken < best_broken:
-                    best_broken, best = broken, (move, o)
-                    if broken == 0:
-                        break
-            if best_broken == 0:
-                break
-        if best_broken == 0:
-            break
-    if best is None:
+                if broken >= start_broken:
+                    continue
+                kept.append((broken, len(kept), move, o))  # type: ignore[arg-type]
+                if broken == 0:
+                    return 0.0, move  # type: ignore[return-value]
+        if len(kept) > 4 * _KEEP:
+            kept = sorted(kept)[:_KEEP]
+    if not kept:
         return bits, None
-    move, o = best
-    if best_broken == 0:
-        return 0.0, move  # type: ignore[return-value]
     summary = tree_generator(tree)
-    ps = _to_pos(o)
-    right, left = demo_generator(ps)
-    s = combine(summary, (right, left, demo_flips(ps)))
-    after = build_tree(tree.names, s[0], s[1], s[2], tree.index)
-    return math.log2(count_tree(after)) - math.log2(count_tree(tree)), move  # type: ignore[return-value]
+    before = math.log2(count_tree(tree))
+    best_after, best_move = bits, None
+    for _, _, move, o in sorted(kept)[:_KEEP]:
+        ps = _to_pos(o)
+        right, left = demo_generator(ps)
+        s = combine(summary, (right, left, demo_flips(ps)))
+        grown = build_tree(tree.names, s[0], s[1], s[2], tree.index)
+        after = math.log2(count_tree(grown)) - before
+        if after < best_after - 1e-9:
+            best_after, best_move = after, move
+    return best_after, best_move
+
+
+#: Up to this many actions, edits of every pair of positions are tried.
+_ALL_PAIRS = 64
+#: The edits with the fewest broken groups whose widening is computed.
+_KEEP = 8
+
+
+# -- chance level of the gap ------------------------------------------------------------
+
+#: Per (m, K): leave-one-out widenings of K uniform arrangements of m blocks
+#: (one tuple of K values per simulated draw; fixed seeds, so reproducible).
+_U_POOL: dict[tuple[int, int], list[tuple[float, ...]]] = {}
+
+#: Simulated draws of the gap per call (the p-value's resolution is 1/(1+_DRAWS)).
+_DRAWS = 400
+
+
+def _u_pool(m: int, k_demos: int) -> list[tuple[float, ...]]:
+    """Leave-one-out widenings of `k_demos` uniform arrangements of `m` blocks."""
+    from ..orders import count_tree
+    from ._detect import tree_of
+
+    key = (m, k_demos)
+    pool = _U_POOL.get(key)
+    if pool is not None:
+        return pool
+    rng = random.Random(7919 * m + 104729 * k_demos)
+    size = 256 if m * k_demos * k_demos <= 20_000 else 64
+    base = list(range(m))
+    pool = []
+    for _ in range(size):
+        seqs = []
+        for _ in range(k_demos):
+            d = base[:]
+            rng.shuffle(d)
+            seqs.append(d)
+        full = math.log2(count_tree(tree_of(seqs)))
+        vec = []
+        for k in range(k_demos):
+            others = seqs[:k] + seqs[k + 1 :]
+            index = [0] * m
+            for i, a in enumerate(others[0]):
+                index[a] = i
+            rel = [[index[a] for a in d] for d in others]
+            vec.append(full - math.log2(count_tree(tree_of(rel))))
+        pool.append(tuple(vec))
+    _U_POOL[key] = pool
+    return pool
+
+
+def gap_chance(tree: Tree, k_demos: int, gap: float, alpha: float) -> float:
+    """Chance that clean demos drawn from `tree` show a widening gap of `gap` or more.
+
+    The demos are `k_demos` plans drawn uniformly from the model of `tree`
+    (see the module notes); the gap is the largest leave-one-out widening
+    minus the second largest.  Estimated from :data:`_DRAWS` fixed-seed
+    draws, stopping early once the answer is known to be at least `alpha`.
+    O(draws * (nodes + K)).
+    """
+    if k_demos < 3 or gap <= 1e-9:
+        return 1.0
+    r_nodes = 0
+    u_pools = []
+    for v in tree.preorder:
+        kids = tree.children[v]
+        assert kids is not None
+        if tree.kind[v] == R:
+            r_nodes += 1
+        elif tree.kind[v] == U:
+            pool = _u_pool(len(kids), k_demos)
+            if any(any(x > 1e-9 for x in vec) for vec in pool):
+                u_pools.append(pool)
+    single = 2.0 * k_demos / 2.0**k_demos  # one demo alone has its orientation
+    rng = random.Random(1_000_003 * k_demos + 31 * r_nodes + len(u_pools))
+    exceed = 0
+    for i in range(_DRAWS):
+        b = [0.0] * k_demos
+        for _ in range(r_nodes):
+            if rng.random() < single:
+                b[rng.randrange(k_demos)] += 1.0
+        for pool in u_pools:
+            vec = pool[rng.randrange(len(pool))]
+            shift = rng.randrange(k_demos)  # demos are exchangeable
+            for j in range(k_demos):
+                b[j] += vec[(j + shift) % k_demos]
+        first = second = 0.0
+        for x in b:
+            if x > first:
+                first, second = x, first
+            elif x > second:
+                second = x
+        if first - second >= gap - 1e-9:
+            exceed += 1
+            if (exceed + 1) / (_DRAWS + 1) >= alpha:
+                return (exceed + 1) / (i + 2)
+    return (exceed + 1) / (_DRAWS + 1)
+
+
+def _fix_text(tree: Tree, pos: Sequence[int], move: tuple[str, int, int]) -> str:
+    order = sorted(range(len(pos)), key=pos.__getitem__)
+    a, b = tree.names[order[move[1]]], tree.names[order[move[2]]]
+    if move[0] == "swap":
+        return f"swap {a!r} (position {move[1]}) and {b!r} (position {move[2]})"
+    return f"move {a!r} from position {move[1]} to position {move[2]}"
+
+
+#: A demo far from the others looks like a random order when it widens their
+#: model at least this share as much as a random permutation would.
+_RANDOM_LIKE = 0.5
+#: A demo one edit away from fitting: the edit must remove at least this share
+#: of its widening, and at least `_EDIT_BITS` bits ...
+_EDIT_SHARE = 0.8
+_EDIT_BITS = 2.0
+#: ... the edit must span at least `_EDIT_REACH` positions (two neighbours
+#: trading places is how clean demos of a task vary, not a slip) ...
+_EDIT_REACH = 2
+#: ... and its gap to the others must have a chance below this.
+_EDIT_CHANCE = 0.05
+
+
+def _random_widening(tree: Tree, draws: int = 4) -> float:
+    """The mean widening of `tree`'s model by a uniform random order (fixed seed)."""
+    from ..model import TEM
+
+    base = TEM._from_tree(tree)
+    bits = math.log2(base.count())
+    rng = random.Random(65537 * tree.n + draws)
+    total = 0.0
+    for _ in range(draws):
+        order = list(tree.names)
+        rng.shuffle(order)
+        grown = base.copy()
+        grown.add(order)
+        total += math.log2(grown.count()) - bits
+    return total / draws
+
+
+def _widenings(
+    demos: Sequence[Sequence[str]], full_bits: float
+) -> list[tuple[Tree, list[int], float]]:
+    """Per demo: the others' tree, the demo's positions in it, and its widening."""
+    from ..orders import count_tree
+
+    return [
+        (tree, pos, full_bits - math.log2(count_tree(tree))) for tree, pos in leave_one_out(demos)
+    ]
+
+
+#: How many of the widest demos are judged against the others without them.
+_CANDIDATES = 3
 
 
 def _verdicts(
-    demos: Sequence[Sequence[str]], min_bits: float, share: float, full: TEM | None = None
+    demos: Sequence[Sequence[str]], min_bits: float, alpha: float, full: TEM | None = None
 ) -> list[DemoVerdict]:
+    """One verdict per demo; at most one suspect (the demo that stands out)."""
     from ..learn import learn
-    from ..orders import count_tree
 
-    full_bits = math.log2((full if full is not None else learn(demos)).count())
+    model = full if full is not None else learn(demos)
+    full_bits = math.log2(model.count())
+    loo = _widenings(demos, full_bits)
+    widening = [w for _, _, w in loo]
+    k_demos = len(demos)
+    # The gap of a demo: its widening minus the largest widening among the
+    # others, judged with it (as clean demos are) or without it (a mistake
+    # inflates the others' widenings), whichever is smaller.
+    ranked = sorted(range(k_demos), key=lambda k: (-widening[k], k))[:_CANDIDATES]
+    gaps: list[tuple[float, int, float]] = []
+    for k in ranked:
+        if widening[k] < min_bits:
+            break
+        others = max((w for j, w in enumerate(widening) if j != k), default=0.0)
+        rest = [d for j, d in enumerate(demos) if j != k]
+        if len(rest) >= 3:  # two demos alone widen each other's model equally
+            sub_bits = math.log2(_count(loo[k][0]))
+            others = min(others, max(w for _, _, w in _widenings(rest, sub_bits)))
+        gaps.append((widening[k] - others, k, others))
+    gaps.sort(key=lambda g: (-g[0], g[1]))
+    level = max(alpha, _EDIT_CHANCE)
+    found: dict[int, tuple[float, str, float]] = {}
+    for gap, k, second in gaps:
+        if gap <= 1e-9:
+            break
+        chance = gap_chance(model._require(), k_demos, gap, level)
+        if chance >= level:
+            break  # the next gaps are no larger
+        tree, pos, bits = loo[k]
+        after, move = _repair(tree, pos, bits)
+        gain = bits - after
+        random_like = chance < alpha and bits >= _RANDOM_LIKE * _random_widening(tree)
+        # one edit removes most of its widening, or leaves no more than the
+        # others' largest: it no longer stands out
+        one_edit = (
+            move is not None
+            and abs(move[2] - move[1]) >= _EDIT_REACH
+            and gain >= _EDIT_BITS
+            and chance < _EDIT_CHANCE
+            and (gain >= _EDIT_SHARE * bits or after <= second + 1e-9)
+        )
+        if random_like or one_edit:
+            fix = "" if move is None else _fix_text(tree, pos, move)
+            found[k] = (after, fix, chance)
+            break
     verdicts = []
-    for k, (tree, pos) in enumerate(leave_one_out(demos)):
+    for k, (tree, pos, bits) in enumerate(loo):
         broken = broken_nodes(tree, pos) if tree.kind[tree.root] != LEAF else []
         texts = tuple(short(tree, v) for v in broken)
-        bits = full_bits - math.log2(count_tree(tree))
-        if not broken or bits < min_bits:
-            verdicts.append(DemoVerdict(k, texts, bits, False, "", bits))
-            continue
-        after, move = _repair(tree, pos, bits)
-        fix = ""
-        suspect = False
-        if move is not None:
-            order = sorted(range(len(pos)), key=pos.__getitem__)
-            a, b = tree.names[order[move[1]]], tree.names[order[move[2]]]
-            if move[0] == "swap":
-                fix = f"swap {a!r} (position {move[1]}) and {b!r} (position {move[2]})"
-            else:
-                fix = f"move {a!r} from position {move[1]} to position {move[2]}"
-            gain = bits - after
-            suspect = gain >= min_bits and gain >= share * bits
-        verdicts.append(DemoVerdict(k, texts, bits, suspect, fix, after))
-    # A suspect must also stand out: its fix removes more than any other demo
-    # widens the model (clean demos each teach something; with few demos,
-    # each may look like a small edit of the others).
-    for k, v in enumerate(verdicts):
-        if v.suspect:
-            others = max((w.bits for j, w in enumerate(verdicts) if j != k), default=0.0)
-            if v.bits - v.bits_after <= others:
-                verdicts[k] = replace(v, suspect=False)
+        if k in found:
+            after, fix, chance = found[k]
+            verdicts.append(DemoVerdict(k, texts, bits, True, fix, after, chance))
+        else:
+            verdicts.append(DemoVerdict(k, texts, bits, False, "", bits, None))
     return verdicts
+
+
+def _count(tree: Tree) -> int:
+    from ..orders import count_tree
+
+    return count_tree(tree)
 
 
 def diagnose_demos(
     demos: Iterable[Sequence[str]],
     *,
     max_outliers: int | None = None,
-    min_bits: float = 3.0,
-    share: float = 0.7,
+    min_bits: float = 2.0,
+    alpha: float = 0.01,
+    share: float | None = None,
 ) -> DemoDiagnosis:
-    """Name the demos that break otherwise-stable groups, and how to fix them.
+    """Name the demo that stands out from the others, and how to fix it.
 
-    For each demo, the groups of the model learned from all the *other*
-    demos that it breaks are listed (split apart, or children out of
-    order), with how much it widens that model in bits
-    (``log2`` of the factor by which the number of plans grows).  A clean
-    demo may widen the model too: it can be the only one to show some
-    freedom.  A mistaken demo is different: one small edit (swap two actions
-    or move one) makes it fit.  A demo is a *suspect* when one such edit
-    removes at least `min_bits` bits, at least the fraction `share` of its
-    widening, and more than any other demo widens the model.  The worst
-    suspect is set aside, the others are judged again without it, and so
-    on, up to `max_outliers` demos.
+    For each demo, the model learned from all the *other* demos is compared
+    with the model of every demo: the demo's *widening* is ``log2`` of the
+    factor by which it multiplies the number of plans, and its verdict
+    lists the groups of the others' model that it breaks (split apart, or
+    children out of order).  A clean demo may widen the model too (it can
+    be the only one to show some freedom of the task), but clean demos are
+    alike: none stands out.  The demo that widens the model most is a
+    *suspect* when the gap between its widening and the next widest is
+    larger than clean demos drawn from the model would show by chance, and
+    it looks like a mistake: either like a random order (it widens the
+    others' model by at least `min_bits`, at least half as much as a random
+    permutation would, and the gap has a chance below `alpha`), or like a
+    slip (one edit, a swap of two actions or a move of one, reaching at
+    least two places, removes at least 2 bits of its widening and either
+    80% of it or all but the others' widest, and the gap has a chance below
+    0.05); see ``docs/robust.md``.  It is set aside, the others
+    are judged again without it, and so on, up to `max_outliers` demos.
+    For each suspect the verdict gives that edit as the suggested fix.
 
     Parameters
     ----------
     demos : iterable of sequence of str
-        Demonstrations over the same actions (with one demo there is nothing
-        to compare, so no suspect).
+        Demonstrations over the same actions (with fewer than three demos
+        none can stand out, so there is no suspect).
     max_outliers : int, optional
         At most this many suspects (default: no limit).
     min_bits : float
-        The least widening an edit must remove (3 bits: the number of plans
-        grew eightfold because of the demo).
-    share : float
-        The least fraction of the demo's widening an edit must remove.
+        The least widening a suspect must cause (2 bits: it multiplies the
+        number of plans by four or more).
+    alpha : float
+        Chance level of the gap (0.01).
+    share : None
+        Deprecated, ignored (the test no longer uses it).
 
     Returns
     -------
@@ -430,61 +671,72 @@ def diagnose_demos(
         As for :func:`templan.learn`: no demo, a bare string, or a demo
         that repeats, lacks or adds an action (with demo and position).
     ValueError
-        If `max_outliers` is negative, `min_bits` negative or `share` not
-        in (0, 1].
+        If `max_outliers` is negative, `min_bits` negative or `alpha` not
+        in (0, 1).
 
     Notes
     -----
     All leave-one-out models cost O(K n) together (prefix and suffix
-    combinations of the demos' generators); trying the edits costs O(n^2)
-    per demo that breaks something (O(n) beyond 1000 actions, where only
-    edits between the first and last failing positions are tried).  A mistake repeated in two demos
-    supports itself and is not found; a demo that needs two edits is judged
-    by the better single edit.
+    combinations of the demos' generators); the chance level costs a few
+    hundred draws of O(groups + K) each, plus per-(m, K) simulations of
+    u-groups kept for the process; the suggested edit costs O(n^2) per
+    suspect (O(n) beyond 1000 actions).  A mistake repeated in two demos
+    supports itself and is not found; a mistake that makes the demo look
+    like a clean one (two neighbours of a small group swapped, widening the
+    model by a bit or two) cannot be told from one.
 
     Examples
     --------
     >>> from templan.robust import diagnose_demos
     >>> good = [list("abcdefgh"), list("badcfehg"), list("cdabghef"), list("abcdghef")]
-    >>> bad = list("abcedfgh")            # d and e swapped by mistake
+    >>> bad = list("abfdecgh")            # c and f swapped by mistake
     >>> result = diagnose_demos(good + [bad])
     >>> [s.demo for s in result.suspects]
     [4]
     >>> print(result.suspects[0].fix)
-    swap 'e' (position 3) and 'd' (position 4)
+    swap 'f' (position 2) and 'c' (position 5)
     >>> result.suspects[0].broken[-2:]
     ('{c d}', '{e f}')
     >>> print(result.model)
     <{{a b} {c d}} {{e f} {g h}}>
     """
+    import warnings
+
     from ..learn import learn
 
     if max_outliers is not None and max_outliers < 0:
         raise ValueError(f"max_outliers must be >= 0, not {max_outliers}")
     if not min_bits >= 0:
         raise ValueError(f"min_bits must be >= 0, not {min_bits}")
-    if not 0 < share <= 1:
-        raise ValueError(f"share must be in (0, 1], not {share}")
+    if not 0 < alpha < 1:
+        raise ValueError(f"alpha must be in (0, 1), not {alpha}")
+    if share is not None:
+        warnings.warn(
+            "diagnose_demos(share=...) is deprecated and ignored: suspects are found by how"
+            " far they stand out (alpha=)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
     items = materialize(demos)
     full = learn(items)  # validates, with demo and position in errors
     first = (
-        _verdicts(items, min_bits, share, full) if len(items) >= 2 else [DemoVerdict(0, (), 0.0)]
+        _verdicts(items, min_bits, alpha, full) if len(items) >= 2 else [DemoVerdict(0, (), 0.0)]
     )
     kept = list(range(len(items)))
     suspects: list[DemoVerdict] = []
     current = first
     while max_outliers is None or len(suspects) < max_outliers:
         ranked = [v for v in current if v.suspect]
-        if not ranked or len(kept) < 2:
+        if not ranked or len(kept) < 3:
             break
-        worst = max(ranked, key=lambda v: (v.bits - v.bits_after, v.bits, -v.demo))
+        worst = ranked[0]
         i = current.index(worst)
         suspects.append(replace(worst, demo=kept[i]))
         del kept[i]
         sub = [items[j] for j in kept]
         current = (
-            [replace(w, demo=kept[j]) for j, w in enumerate(_verdicts(sub, min_bits, share))]
-            if len(sub) >= 2
+            [replace(w, demo=kept[j]) for j, w in enumerate(_verdicts(sub, min_bits, alpha))]
+            if len(sub) >= 3
             else []
         )
     named = {s.demo for s in suspects}

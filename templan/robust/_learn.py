@@ -204,7 +204,7 @@ def _significant(
             continue
         if c.bits < min_bits or c.bits <= 1e-9:
             break
-        p = p_value(c.bits, c.k, c.k_demos, alpha)
+        p = p_value(c.bits, c.k, c.k_demos, alpha, c.parent, c.k_local, c.leaves)
         if p < alpha:
             out.append((c.bits, c.action, c.k, p))
             break
@@ -236,6 +236,8 @@ def find_floating(
     found: list[_Evidence] = []
     current = [tuple(d) for d in demos]
     while max_floating is None or len(found) < max_floating:
+        if len(set(current)) < 3:
+            break  # two demos cannot tell a floating action from an ordinary one
         tree = learn(current)._require()
         if tree.n <= 2:
             break
@@ -245,7 +247,7 @@ def find_floating(
         for c in sorted(cands, key=lambda c: (-c.bits, index[c.action])):
             if c.bits < min_bits or c.bits <= 1e-9:
                 break
-            p = p_value(c.bits, c.k, c.k_demos, alpha)
+            p = p_value(c.bits, c.k, c.k_demos, alpha, c.parent, c.k_local, c.leaves)
             if p >= alpha:
                 continue
             if jackknife and not _survives(current, c.action, alpha, min_bits):

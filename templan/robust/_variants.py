@@ -220,8 +220,14 @@ class Variants:
 
 
 def _components(sets: list[frozenset[str]]) -> list[int]:
-    """Merge action sets that differ by one action, transitively (union-find)."""
-    parent = list(range(len(sets)))
+    """Merge action sets that are equal or differ by one action, transitively.
+
+    Union-find over the distinct sets (O(V^2) for V of them), so demos that
+    use the same actions always share a component.
+    """
+    distinct = list(dict.fromkeys(sets))
+    where = {s: i for i, s in enumerate(distinct)}
+    parent = list(range(len(distinct)))
 
     def find(i: int) -> int:
         while parent[i] != i:
@@ -229,11 +235,11 @@ def _components(sets: list[frozenset[str]]) -> list[int]:
             i = parent[i]
         return i
 
-    for i in range(len(sets)):
-        for j in range(i + 1, len(sets)):
-            if len(sets[i] ^ sets[j]) == 1:
+    for i in range(len(distinct)):
+        for j in range(i + 1, len(distinct)):
+            if len(distinct[i] ^ distinct[j]) == 1:
                 parent[find(j)] = find(i)
-    return [find(i) for i in range(len(sets))]
+    return [find(where[s]) for s in sets]
 
 
 def learn_variants(
@@ -251,9 +257,11 @@ def learn_variants(
     optional : None, "auto" or list of str
         None: one variant per distinct action set.  A list: those actions
         are optional, so demos whose action sets differ only in them share a
-        variant.  ``"auto"``: action sets that differ by a single action
-        (directly or through a chain of such sets) share a variant, and the
-        actions not in all its demos are optional.
+        variant.  ``"auto"``: demos with the same action set share a variant,
+        and so do action sets that differ by a single action (directly or
+        through a chain of such sets); the actions not in all of a
+        variant's demos are optional.  On demos that all use the same
+        actions this is one variant whose model is ``learn(demos)``.
 
     Returns
     -------
