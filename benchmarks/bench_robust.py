@@ -263,8 +263,15 @@ def timings(quick: bool) -> list[tuple[str, int, float, float, float]]:
 
 
 # -- real recordings ------------------------------------------------------------------------
-def captaincook(path: Path, seed: int) -> list[tuple[object, ...]]:
-    """Per recipe: (recipe, recordings, set aside, floating, plain share, robust share)."""
+def captaincook_recipes(
+    path: Path,
+) -> list[tuple[str, list[list[str]], dict[str, str], dict[str, set[str]]]]:
+    """Per recipe with 3+ usable recordings: (recipe, recordings, step labels, task graph).
+
+    The recordings are those without errors whose steps are exactly the
+    recipe's and respect its task graph, as lists of ``s<step id>``; the
+    graph maps each step id to the ids that must come before it.
+    """
     import subprocess
 
     def show(rel: str) -> str:
@@ -292,8 +299,7 @@ def captaincook(path: Path, seed: int) -> list[tuple[object, ...]]:
         parts = line.split('","')
         if len(parts) >= 2:
             names[parts[0].strip('"')] = parts[1].strip('"')
-    rows = []
-    rng = random.Random(seed)
+    out = []
     for activity, recs in sorted(by_activity.items(), key=lambda kv: int(kv[0])):
         recipe = names.get(activity, activity)
         graph_file = f"task_graphs/{recipe.lower().replace(' ', '')}.json"
@@ -320,8 +326,16 @@ def captaincook(path: Path, seed: int) -> list[tuple[object, ...]]:
                 seen.add(x)  # type: ignore[arg-type]
             if ok:
                 valid.append([f"s{x}" for x in ids])
-        if len(valid) < 3:
-            continue
+        if len(valid) >= 3:
+            out.append((recipe, valid, labels, after))
+    return out
+
+
+def captaincook(path: Path, seed: int) -> list[tuple[object, ...]]:
+    """Per recipe: (recipe, recordings, set aside, floating, plain share, robust share)."""
+    rows = []
+    rng = random.Random(seed)
+    for recipe, valid, labels, after in captaincook_recipes(path):
         plain = learn(valid)
         robust = learn(valid, floating="auto", outliers=1)
         orders = []
@@ -375,7 +389,9 @@ def main() -> None:
 
     if want("floaters"):
         trials = 30 if quick else 150
-        print(f"\nfloaters: K clean demos + X in every demo, floating='auto'; {trials} sets per row")
+        print(
+            f"\nfloaters: K clean demos + X in every demo, floating='auto'; {trials} sets per row"
+        )
         print(f"{'K':>3} {'found':>6} {'%':>6} {'other named':>12} {'missed':>7}")
         rows = floaters(trials, seed=2)
         for k, n, found, wrong, missed in rows:
@@ -388,7 +404,10 @@ def main() -> None:
         print(f"{'K':>3} {'demo set aside':>15} {'floater named':>14}")
         rows = clean(trials, seed=3)
         for k, n, aside, floating in rows:
-            print(f"{k:>3} {aside:>8} ({100 * aside / n:.1f}%) {floating:>7} ({100 * floating / n:.1f}%)")
+            print(
+                f"{k:>3} {aside:>8} ({100 * aside / n:.1f}%)"
+                f" {floating:>7} ({100 * floating / n:.1f}%)"
+            )
         write_csv("robust_clean", ["clean_demos", "sets", "set_aside", "floating"], rows)
 
     if want("variants"):
@@ -406,7 +425,9 @@ def main() -> None:
         for extra in (0, 1, 7):
             found, wrong, missed = tester_floating(trials, extra, seed=1)
             rows.append((3 + extra, trials, found, wrong, missed))
-            print(f"  {3 + extra:>2} demos: {found} / {trials}, other named {wrong}, missed {missed}")
+            print(
+                f"  {3 + extra:>2} demos: {found} / {trials}, other named {wrong}, missed {missed}"
+            )
         write_csv("robust_tester", ["demos", "trials", "found", "wrong", "missed"], rows)
 
     if args.captaincook is not None and want("captaincook"):

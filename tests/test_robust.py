@@ -625,9 +625,7 @@ def test_gap_chance_equals_drawing_demos_from_the_model() -> None:
     for _ in range(2000):
         demos = [model.sample(rng) for _ in range(k)]
         full = math.log2(learn(demos).count())
-        b = sorted(
-            (full - math.log2(count_tree(t)) for t, _ in leave_one_out(demos)), reverse=True
-        )
+        b = sorted((full - math.log2(count_tree(t)) for t, _ in leave_one_out(demos)), reverse=True)
         gaps.append(b[0] - b[1])
     for gap in (1.0, 2.0, 3.0):
         simulated = sum(g >= gap - 1e-9 for g in gaps) / len(gaps)

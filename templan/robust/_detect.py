@@ -276,9 +276,7 @@ def p_value(
 # -- candidates ----------------------------------------------------------------------
 
 
-def _child_orders(
-    tree: Tree, v: int, positions: Sequence[Sequence[int]]
-) -> list[list[int]]:
+def _child_orders(tree: Tree, v: int, positions: Sequence[Sequence[int]]) -> list[list[int]]:
     """For each demo, the indices (0..k-1) of v's children in the order it runs them."""
     kids = tree.children[v]
     assert kids is not None
@@ -383,9 +381,9 @@ def candidates(tree: Tree, orders: Sequence[Sequence[int]]) -> list[Candidate]:
             if key not in seen:
                 seen.add(key)
                 distinct.append(seq)
-        first = distinct[0]
-        ref = [0] * len(first)
-        for i, b in enumerate(first):
+        head = distinct[0]
+        ref = [0] * len(head)
+        for i, b in enumerate(head):
             ref[b] = i
         relabelled = [[ref[b] for b in seq] for seq in distinct]
         whole = math.log2(count_tree(tree_of(relabelled)))

@@ -7,7 +7,10 @@ the model (it may be the only one that shows some freedom of the task), but
 clean demos are exchangeable: none of them is special.  A mistaken demo (a
 random order, two actions swapped) widens the model by many bits while the
 others widen it by little, so the test looks at the *gap* between the
-largest and the second largest widening, ``Z = b_(1) - b_(2)``.
+largest and the second largest widening, ``Z = b_(1) - b_(2)``; since a
+mistake widens the model the others are judged against, the three widest
+demos are also compared with the others judged without them (when three or
+more remain), and the smaller of the two references is used.
 
 Chance.  If every demo were a clean, uniformly drawn plan of ``M`` (the
 most specific model that could have produced all of them), how large would
@@ -33,8 +36,9 @@ its gap is large too.  So the demo with the largest widening is a
   uniformly random permutation does (a demo chosen to teach keeps most of
   the task's groups, a random one almost none);
 * a slip: one edit (swap two actions at least two places apart, or move
-  one at least two places) removes at least 80% of its widening and at
-  least 2.5 bits, and its gap has a chance below 0.05.  Two neighbours
+  one at least two places) removes at least 2 bits of its widening and
+  either 80% of it or all but the widest of the others' widenings, and its
+  gap has a chance below 0.05.  Two neighbours
   trading places is how clean demos of a real task vary, so such an edit
   alone does not make a demo a suspect.
 
@@ -53,7 +57,7 @@ from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 from .._intervals import build_tree, combine, demo_flips, demo_generator, identity_generator
-from .._tree import LEAF, R, S, U, Tree
+from .._tree import LEAF, R, S, Tree, U
 from ..learn import positions
 from ._free import short
 
@@ -326,11 +330,13 @@ def _repair(
     `bits` is how much adding the demo widens `tree`.  Edits tried: swap or
     move the action at the first position where the demo leaves the model,
     or at the first such position reading backwards, with any other
-    position (for more than 1000 actions, only with each other);
-    ``("swap", i, j)`` or ``("move", i, j)`` (the action at position i
-    moves to position j).  The edit that leaves the fewest broken groups
-    wins (ties: the first tried), then its widening is computed.  O(n^2),
-    or O(n) beyond 1000 actions.
+    position (up to :data:`_ALL_PAIRS` actions, every pair of positions;
+    beyond 1000 actions, only those two with each other); ``("swap", i,
+    j)`` or ``("move", i, j)`` (the action at position i moves to position
+    j).  The few edits that leave the fewest broken groups are kept, and the
+    one that leaves the least widening wins (ties: the first tried).
+    O(n^2) edits of O(n) each up to :data:`_ALL_PAIRS` actions, O(n^2) up to
+    1000, O(n) beyond.
     """
     from .._intervals import tree_generator
     from ..orders import count_tree
@@ -344,10 +350,12 @@ def _repair(
         return bits, None
     backward = _first_failure(_mirror(tree), [n - 1 - i for i in reversed(order)])
     p_backward = n - 1 - (backward or 0)
-    best_broken = len(broken_nodes(tree, pos))
-    best = None
+    start_broken = len(broken_nodes(tree, pos))
+    kept: list[tuple[int, int, tuple[str, int, int], list[int]]] = []
     tried: set[tuple[str, int, int]] = set()
-    ends = tuple(dict.fromkeys((p_forward, p_backward)))
+    ends: Sequence[int] = tuple(dict.fromkeys((p_forward, p_backward)))
+    if n <= _ALL_PAIRS:
+        ends = (*ends, *(p for p in range(n) if p not in ends))
     partners: Sequence[int] = range(n) if n <= _FULL_SEARCH else ends
     for p in ends:
         for q in partners:
@@ -363,25 +371,33 @@ def _repair(
                 else:
                     o.insert(move[2], o.pop(move[1]))
                 broken = len(broken_nodes(tree, _to_pos(o)))
-                if broken < best_broken:
-                    best_broken, best = broken, (move, o)
-                    if broken == 0:
-                        break
-            if best_broken == 0:
-                break
-        if best_broken == 0:
-            break
-    if best is None:
+                if broken >= start_broken:
+                    continue
+                kept.append((broken, len(kept), move, o))  # type: ignore[arg-type]
+                if broken == 0:
+                    return 0.0, move  # type: ignore[return-value]
+        if len(kept) > 4 * _KEEP:
+            kept = sorted(kept)[:_KEEP]
+    if not kept:
         return bits, None
-    move, o = best
-    if best_broken == 0:
-        return 0.0, move  # type: ignore[return-value]
     summary = tree_generator(tree)
-    ps = _to_pos(o)
-    right, left = demo_generator(ps)
-    s = combine(summary, (right, left, demo_flips(ps)))
-    after = build_tree(tree.names, s[0], s[1], s[2], tree.index)
-    return math.log2(count_tree(after)) - math.log2(count_tree(tree)), move  # type: ignore[return-value]
+    before = math.log2(count_tree(tree))
+    best_after, best_move = bits, None
+    for _, _, move, o in sorted(kept)[:_KEEP]:
+        ps = _to_pos(o)
+        right, left = demo_generator(ps)
+        s = combine(summary, (right, left, demo_flips(ps)))
+        grown = build_tree(tree.names, s[0], s[1], s[2], tree.index)
+        after = math.log2(count_tree(grown)) - before
+        if after < best_after - 1e-9:
+            best_after, best_move = after, move
+    return best_after, best_move
+
+
+#: Up to this many actions, edits of every pair of positions are tried.
+_ALL_PAIRS = 64
+#: The edits with the fewest broken groups whose widening is computed.
+_KEEP = 8
 
 
 # -- chance level of the gap ------------------------------------------------------------
@@ -489,7 +505,7 @@ _RANDOM_LIKE = 0.5
 #: A demo one edit away from fitting: the edit must remove at least this share
 #: of its widening, and at least `_EDIT_BITS` bits ...
 _EDIT_SHARE = 0.8
-_EDIT_BITS = 2.5
+_EDIT_BITS = 2.0
 #: ... the edit must span at least `_EDIT_REACH` positions (two neighbours
 #: trading places is how clean demos of a task vary, not a slip) ...
 _EDIT_REACH = 2
@@ -514,48 +530,88 @@ def _random_widening(tree: Tree, draws: int = 4) -> float:
     return total / draws
 
 
+def _widenings(
+    demos: Sequence[Sequence[str]], full_bits: float
+) -> list[tuple[Tree, list[int], float]]:
+    """Per demo: the others' tree, the demo's positions in it, and its widening."""
+    from ..orders import count_tree
+
+    return [
+        (tree, pos, full_bits - math.log2(count_tree(tree))) for tree, pos in leave_one_out(demos)
+    ]
+
+
+#: How many of the widest demos are judged against the others without them.
+_CANDIDATES = 3
+
+
 def _verdicts(
     demos: Sequence[Sequence[str]], min_bits: float, alpha: float, full: TEM | None = None
 ) -> list[DemoVerdict]:
     """One verdict per demo; at most one suspect (the demo that stands out)."""
     from ..learn import learn
-    from ..orders import count_tree
 
     model = full if full is not None else learn(demos)
     full_bits = math.log2(model.count())
-    loo = leave_one_out(demos)
-    widening = [full_bits - math.log2(count_tree(tree)) for tree, _ in loo]
-    top = max(range(len(demos)), key=lambda k: (widening[k], -k))
-    rest = [w for k, w in enumerate(widening) if k != top]
-    gap = widening[top] - max(rest, default=widening[top])
-    chance = 1.0
-    if widening[top] >= min_bits and gap > 1e-9:
-        chance = gap_chance(model._require(), len(demos), gap, max(alpha, _EDIT_CHANCE))
+    loo = _widenings(demos, full_bits)
+    widening = [w for _, _, w in loo]
+    k_demos = len(demos)
+    # The gap of a demo: its widening minus the largest widening among the
+    # others, judged with it (as clean demos are) or without it (a mistake
+    # inflates the others' widenings), whichever is smaller.
+    ranked = sorted(range(k_demos), key=lambda k: (-widening[k], k))[:_CANDIDATES]
+    gaps: list[tuple[float, int, float]] = []
+    for k in ranked:
+        if widening[k] < min_bits:
+            break
+        others = max((w for j, w in enumerate(widening) if j != k), default=0.0)
+        rest = [d for j, d in enumerate(demos) if j != k]
+        if len(rest) >= 3:  # two demos alone widen each other's model equally
+            sub_bits = math.log2(_count(loo[k][0]))
+            others = min(others, max(w for _, _, w in _widenings(rest, sub_bits)))
+        gaps.append((widening[k] - others, k, others))
+    gaps.sort(key=lambda g: (-g[0], g[1]))
+    level = max(alpha, _EDIT_CHANCE)
+    found: dict[int, tuple[float, str, float]] = {}
+    for gap, k, second in gaps:
+        if gap <= 1e-9:
+            break
+        chance = gap_chance(model._require(), k_demos, gap, level)
+        if chance >= level:
+            break  # the next gaps are no larger
+        tree, pos, bits = loo[k]
+        after, move = _repair(tree, pos, bits)
+        gain = bits - after
+        random_like = chance < alpha and bits >= _RANDOM_LIKE * _random_widening(tree)
+        # one edit removes most of its widening, or leaves no more than the
+        # others' largest: it no longer stands out
+        one_edit = (
+            move is not None
+            and abs(move[2] - move[1]) >= _EDIT_REACH
+            and gain >= _EDIT_BITS
+            and chance < _EDIT_CHANCE
+            and (gain >= _EDIT_SHARE * bits or after <= second + 1e-9)
+        )
+        if random_like or one_edit:
+            fix = "" if move is None else _fix_text(tree, pos, move)
+            found[k] = (after, fix, chance)
+            break
     verdicts = []
-    for k, (tree, pos) in enumerate(loo):
+    for k, (tree, pos, bits) in enumerate(loo):
         broken = broken_nodes(tree, pos) if tree.kind[tree.root] != LEAF else []
         texts = tuple(short(tree, v) for v in broken)
-        bits = widening[k]
-        suspect = False
-        fix = ""
-        after = bits
-        if k == top and chance < max(alpha, _EDIT_CHANCE):
-            after, move = _repair(tree, pos, bits)
-            fix = "" if move is None else _fix_text(tree, pos, move)
-            gain = bits - after
-            random_like = chance < alpha and bits >= _RANDOM_LIKE * _random_widening(tree)
-            one_edit = (
-                move is not None
-                and abs(move[2] - move[1]) >= _EDIT_REACH
-                and gain >= max(_EDIT_BITS, _EDIT_SHARE * bits)
-                and chance < _EDIT_CHANCE
-            )
-            suspect = random_like or one_edit
-        if not suspect:
-            verdicts.append(DemoVerdict(k, texts, bits, False, "", bits, None))
-        else:
+        if k in found:
+            after, fix, chance = found[k]
             verdicts.append(DemoVerdict(k, texts, bits, True, fix, after, chance))
+        else:
+            verdicts.append(DemoVerdict(k, texts, bits, False, "", bits, None))
     return verdicts
+
+
+def _count(tree: Tree) -> int:
+    from ..orders import count_tree
+
+    return count_tree(tree)
 
 
 def diagnose_demos(
@@ -581,8 +637,9 @@ def diagnose_demos(
     others' model by at least `min_bits`, at least half as much as a random
     permutation would, and the gap has a chance below `alpha`), or like a
     slip (one edit, a swap of two actions or a move of one, reaching at
-    least two places, removes at least 80% of its widening and at least
-    2.5 bits, and the gap has a chance below 0.05); see ``docs/robust.md``.  It is set aside, the others
+    least two places, removes at least 2 bits of its widening and either
+    80% of it or all but the others' widest, and the gap has a chance below
+    0.05); see ``docs/robust.md``.  It is set aside, the others
     are judged again without it, and so on, up to `max_outliers` demos.
     For each suspect the verdict gives that edit as the suggested fix.
 
