@@ -15,9 +15,9 @@ next actions), half and half.  Every trial is seeded.
   a random permutation of the actions, or a clean plan with two actions
   swapped (resampled until the target rejects it); found = ``learn(demos,
   outliers=1)`` sets aside exactly that demo.
-* floaters: K clean demos (3..10), one new action inserted at a uniformly
-  random position of every demo; found = ``learn(demos,
-  floating="auto").floating == ("X",)``.
+* floaters: K clean demos (3..10), one action of the model (drawn at
+  random) moved to a uniformly random place of every demo; found =
+  ``learn(demos, floating="auto").floating`` is exactly that action.
 * clean: K clean demos (2..10), nothing injected: how often a demo is set
   aside (``outliers=1``) or an action called floating.
 * variants: ``learn_variants(demos, optional="auto")`` on clean demos (one
@@ -149,6 +149,16 @@ def outliers(trials: int, seed: int) -> list[tuple[object, ...]]:
     return rows
 
 
+def move_floater(demos: list[tuple[str, ...]], name: str, rng: random.Random) -> list[list[str]]:
+    """The demos with action `name` moved to a uniformly random place of each."""
+    out = []
+    for d in demos:
+        rest = [a for a in d if a != name]
+        rest.insert(rng.randint(0, len(rest)), name)
+        out.append(rest)
+    return out
+
+
 def floaters(trials: int, seed: int) -> list[tuple[object, ...]]:
     """Per K: (K, trials, found, another action named, the floater missed)."""
     rows = []
@@ -157,11 +167,13 @@ def floaters(trials: int, seed: int) -> list[tuple[object, ...]]:
         for t in range(trials):
             rng = random.Random(seed * 1_000_003 + 1000 * k + t)
             target = random_target(rng)
-            demos = inject([list(d) for d in clean_demos(target, k, rng)], ["X"], rng)
+            clean = clean_demos(target, k, rng)
+            f = rng.choice(target.actions)
+            demos = move_floater(clean, f, rng)
             got = set(learn(demos, floating="auto").floating)
-            found += got == {"X"}
-            wrong += bool(got - {"X"})
-            missed += "X" not in got
+            found += got == {f}
+            wrong += bool(got - {f})
+            missed += f not in got
         rows.append((k, trials, found, wrong, missed))
     return rows
 
@@ -390,7 +402,7 @@ def main() -> None:
     if want("floaters"):
         trials = 30 if quick else 150
         print(
-            f"\nfloaters: K clean demos + X in every demo, floating='auto'; {trials} sets per row"
+            f"\nfloaters: K clean demos, one action moved at random, floating='auto'; {trials} sets"
         )
         print(f"{'K':>3} {'found':>6} {'%':>6} {'other named':>12} {'missed':>7}")
         rows = floaters(trials, seed=2)

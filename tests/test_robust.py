@@ -455,6 +455,82 @@ def test_two_floaters_are_recovered(tester_demos: list[list[str]]) -> None:
     assert all(model.accepts(d) for d in demos)
 
 
+def test_placement_chance_against_counting_every_placement() -> None:
+    """The chance that an action placed uniformly in its scope of every demo keeps
+    to one side of some action as the demos show, counted over every placement."""
+    from templan.robust._learn import placement_chance, scope_and_breaks
+
+    rng = random.Random(5)
+    checked = 0
+    for _ in range(200):
+        m = parse(ref_text(random_model(rng, rng.randint(3, 5))))
+        demos = [list(m.sample(rng)) for _ in range(rng.randint(2, 4))]
+        for d in demos:
+            d.insert(rng.randint(0, len(d)), "X")
+        demos = [list(d) for d in dict.fromkeys(tuple(d) for d in demos)]
+        core_demos = [[a for a in d if a != "X"] for d in demos]
+        core = learn(core_demos)
+        interval, _ = scope_and_breaks(core._require(), demos, "X")
+        names = (
+            core.actions
+            if interval is None
+            else core._require().names[interval[0] : interval[1] + 1]
+        )
+        if interval is None:
+            slots = [range(len(c) + 1) for c in core_demos]
+        else:
+            slots = []
+            for c in core_demos:
+                at = [i for i, a in enumerate(c) if a in names]
+                slots.append(range(at[0] + 1, at[-1] + 1))  # strictly inside the scope
+        observed = [[d.index("X") < d.index(a) for a in names] for d in demos]
+        total = math.prod(len(s) for s in slots)
+        smallest = 1.0
+        for j, a in enumerate(names):
+            for side in (True, False):
+                if all(o[j] == side for o in observed):
+                    same = 0
+                    for places in itertools.product(*slots):
+                        same += all((p <= c.index(a)) == side for p, c in zip(places, core_demos))
+                    smallest = min(smallest, same / total)
+        expected = min(1.0, 2 * len(names) * smallest)
+        assert placement_chance(demos, "X") == pytest.approx(expected)
+        checked += expected < 1
+    assert checked >= 10
+
+
+def test_an_action_bound_to_one_part_of_the_task_is_not_floating(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """'X' may come at any time before 'j' (as a step that must precede a later
+    step), and once first: removing it restores structure ('a' first), but a
+    floating action would not keep before 'j' in every demo."""
+    from templan.robust._learn import placement_chance
+
+    rng = random.Random(3)
+    demos = []
+    for i in range(20):
+        rest = list("bcdefghij")
+        rng.shuffle(rest)
+        d = ["a", *rest]
+        d.insert(0 if i == 0 else rng.randint(0, d.index("j")), "X")
+        demos.append(d)
+    named = learn_robust(demos, floating=["X"])
+    assert named.core.count() * 8 < learn(demos).count()  # restores over 3 bits
+    assert placement_chance(demos, "X") < 0.01
+    assert learn(demos, floating="auto").floating == ()
+    with monkeypatch.context() as patch:  # without the placement test it would be
+        patch.setattr("templan.robust._learn.placement_chance", lambda demos, action: 1.0)
+        assert learn(demos, floating="auto").floating == ("X",)
+    # the same action landing anywhere is floating
+    spread = [[a for a in d if a != "X"] for d in demos]
+    for d in spread:
+        d.insert(rng.randint(0, len(d)), "X")
+    spread[0].remove("X")
+    spread[0].insert(0, "X")
+    assert learn(spread, floating="auto").floating == ("X",)
+
+
 def test_a_floater_that_breaks_groups_of_the_parent_is_found() -> None:
     """Removing F restores next to nothing inside its u-group (0.6 bits) and 4.6
     bits in the whole model: the whole-model measure finds it."""
@@ -667,9 +743,10 @@ def test_diagnose_clean_demos_have_no_suspect(tester_demos: list[list[str]]) -> 
 
 def test_a_swap_that_widens_the_model_is_named() -> None:
     """Random models, 10 demos, one with two actions swapped: never a clean demo
-    named, and the mistake named in most sets where it widens the model of the
-    other demos 16-fold or more (docs/robust.md has the measured rates)."""
-    named = big = 0
+    named, the mistake named in every set where it widens the model of the
+    other demos 16-fold or more, and in 80% of all (docs/robust.md has the
+    measured rates)."""
+    named = big = found = 0
     for seed in range(40):
         rng = random.Random(seed)
         m = parse(ref_text(random_model(rng, rng.randint(12, 24))))
@@ -680,10 +757,11 @@ def test_a_swap_that_widens_the_model_is_named() -> None:
         widening = learn(demos).count() / learn(others).count()
         result = diagnose_demos(demos, max_outliers=1)
         assert all(s.demo == bad for s in result.suspects)
+        found += [s.demo for s in result.suspects] == [bad]
         if widening >= 16:
             big += 1
             named += [s.demo for s in result.suspects] == [bad]
-    assert big >= 25 and named >= 0.8 * big
+    assert big >= 25 and named == big and found >= 32
 
 
 @given(models_with_demos(max_actions=9, max_demos=6))

@@ -288,22 +288,6 @@ def _child_orders(tree: Tree, v: int, positions: Sequence[Sequence[int]]) -> lis
     return out
 
 
-def _quotient(tree: Tree, v: int, seq: Sequence[int], lo: int) -> list[int]:
-    """The children of `v` (as 0..k-1) in the order `seq` (v's actions, from `lo`) runs them."""
-    kids = tree.children[v]
-    assert kids is not None
-    block = {}
-    for j, c in enumerate(kids):
-        for i in range(tree.start[c], tree.end[c] + 1):
-            block[i - lo] = j
-    out: list[int] = []
-    for i in seq:
-        b = block[i]
-        if not out or out[-1] != b:
-            out.append(b)
-    return out
-
-
 def candidates(tree: Tree, orders: Sequence[Sequence[int]]) -> list[Candidate]:
     """Every leaf child of a u-group of `tree`, with its restored structure.
 
@@ -345,12 +329,40 @@ def candidates(tree: Tree, orders: Sequence[Sequence[int]]) -> list[Candidate]:
             continue
         k = len(kids)
         lo, size = tree.start[v], tree.end[v] - tree.start[v] + 1
-        # the u-group's own demos: its actions, renumbered from 0
+        # the u-group's own demos: its children (blocks) in the order each demo runs them
+        # A child that is an s- or r-group is read as its own children, since
+        # without f they may join the runs of their neighbours into one
+        # linear group (its orientation then counts once, not once each).
+        block = [0] * size
+        label = [0] * k  # the block of each leaf child
+        owner: list[int] = []  # the child of each block
+        blocks = 0
+        for j, c in enumerate(kids):
+            grand = children[c]
+            parts = grand if grand is not None and kind[c] != U else (c,)
+            if kind[c] == LEAF:
+                label[j] = blocks
+            for g in parts:
+                for i in range(tree.start[g], tree.end[g] + 1):
+                    block[i - lo] = blocks
+                owner.append(j)
+                blocks += 1
         inner = []
         for order, pos in zip(orders, positions):
             first = min(pos[lo : lo + size])
-            inner.append([i - lo for i in order[first : first + size]])
-        local = {tuple(_quotient(tree, v, seq, lo)) for seq in inner}
+            seq: list[int] = []
+            for i in order[first : first + size]:
+                b = block[i - lo]
+                if not seq or seq[-1] != b:
+                    seq.append(b)
+            inner.append(seq)
+        local = set()
+        for seq in inner:
+            quotient: list[int] = []
+            for b in seq:
+                if not quotient or quotient[-1] != owner[b]:
+                    quotient.append(owner[b])
+            local.add(tuple(quotient))
         q = parent_of[v]
         parent: tuple[int, int, int] | None = None
         if q < 0:
@@ -367,20 +379,20 @@ def candidates(tree: Tree, orders: Sequence[Sequence[int]]) -> list[Candidate]:
             offset = len(sibs) - 1  # the parent's other children are single blocks
             systems = []
             for outer, own in zip(parent_orders[q], inner):
-                seq: list[int] = []
+                whole_seq: list[int] = []
                 for c in outer:
                     if c == at:
-                        seq.extend(offset + i for i in own)
+                        whole_seq.extend(offset + i for i in own)
                     else:
-                        seq.append(c if c < at else c - 1)
-                systems.append(seq)
+                        whole_seq.append(c if c < at else c - 1)
+                systems.append(whole_seq)
         distinct: list[list[int]] = []
         seen: set[tuple[int, ...]] = set()
-        for seq in systems:
-            key = tuple(seq)
+        for sequence in systems:
+            key = tuple(sequence)
             if key not in seen:
                 seen.add(key)
-                distinct.append(seq)
+                distinct.append(sequence)
         head = distinct[0]
         ref = [0] * len(head)
         for i, b in enumerate(head):
@@ -388,7 +400,7 @@ def candidates(tree: Tree, orders: Sequence[Sequence[int]]) -> list[Candidate]:
         relabelled = [[ref[b] for b in seq] for seq in distinct]
         whole = math.log2(count_tree(tree_of(relabelled)))
         for j in leaves:
-            rest = _without(relabelled, ref[offset + tree.start[kids[j]] - lo])
+            rest = _without(relabelled, ref[offset + label[j]])
             bits = whole - math.log2(k) - math.log2(count_tree(tree_of(rest)))
             out.append(
                 Candidate(

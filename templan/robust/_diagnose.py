@@ -36,9 +36,9 @@ its gap is large too.  So the demo with the largest widening is a
   uniformly random permutation does (a demo chosen to teach keeps most of
   the task's groups, a random one almost none);
 * a slip: one edit (swap two actions at least two places apart, or move
-  one at least two places) removes at least 2 bits of its widening and
-  either 80% of it or all but the widest of the others' widenings, and its
-  gap has a chance below 0.05.  Two neighbours
+  one at least two places) removes at least 2 bits of its widening and 80%
+  of it, and its gap has a chance below 0.05; or it leaves no more than the
+  widest of the others' widenings, and the gap has a chance below ``alpha``.  Two neighbours
   trading places is how clean demos of a real task vary, so such an edit
   alone does not make a demo a suspect.
 
@@ -590,7 +590,7 @@ def _verdicts(
             and abs(move[2] - move[1]) >= _EDIT_REACH
             and gain >= _EDIT_BITS
             and chance < _EDIT_CHANCE
-            and (gain >= _EDIT_SHARE * bits or after <= second + 1e-9)
+            and (gain >= _EDIT_SHARE * bits or (after <= second + 1e-9 and chance < alpha))
         )
         if random_like or one_edit:
             fix = "" if move is None else _fix_text(tree, pos, move)
@@ -637,9 +637,9 @@ def diagnose_demos(
     others' model by at least `min_bits`, at least half as much as a random
     permutation would, and the gap has a chance below `alpha`), or like a
     slip (one edit, a swap of two actions or a move of one, reaching at
-    least two places, removes at least 2 bits of its widening and either
-    80% of it or all but the others' widest, and the gap has a chance below
-    0.05); see ``docs/robust.md``.  It is set aside, the others
+    least two places, removes at least 2 bits and 80% of its widening with
+    a chance of the gap below 0.05, or all but the others' widest with a
+    chance below `alpha`); see ``docs/robust.md``.  It is set aside, the others
     are judged again without it, and so on, up to `max_outliers` demos.
     For each suspect the verdict gives that edit as the suggested fix.
 

@@ -252,6 +252,8 @@ def find_floating(
                 continue
             if jackknife and not _survives(current, c.action, alpha, min_bits):
                 continue
+            if placement_chance(current, c.action) < alpha:
+                continue  # always in the same part of its scope: bound to it, not floating
             best = _Evidence(c.action, c.bits, p, c.k)
             break
         if best is None:
@@ -259,6 +261,57 @@ def find_floating(
         found.append(best)
         current = [tuple(a for a in d if a != best.action) for d in current]
     return found
+
+
+def placement_chance(demos: Sequence[Sequence[str]], action: str) -> float:
+    """How likely a floating `action` keeps to one side of some action as it does in `demos`.
+
+    A floating action lands at a uniformly random place of its scope in
+    every demo, independently (``n + 1`` places among the ``n`` core actions
+    for *anywhere*, the ``|G| - 1`` places strictly inside a group ``G``).
+    So it comes before a core action ``c`` of its scope with probability
+    ``(places before c) / (places)``, in each demo.  A step of the task that
+    is merely free (it may come early, but is always done before some later
+    step) keeps to one side of that step in every demo, which a floating
+    action does with the product of those probabilities over the demos.
+    The answer is the smallest such product over the actions of the scope
+    and both sides, times the number of those (2 per action: a union
+    bound).  Distinct demos only.  O(K n).
+    """
+    from ..learn import learn
+
+    distinct = list(dict.fromkeys(tuple(d) for d in demos))
+    core = learn([tuple(a for a in d if a != action) for d in distinct])._require()
+    interval, _ = scope_and_breaks(core, distinct, action)
+    index = core.index
+    lo, hi = (0, core.n - 1) if interval is None else interval
+    size = hi - lo + 1
+    places = size + 1 if interval is None else size - 1
+    first = 0 if interval is None else 1  # the first place: before the first action, or after it
+    before = [1.0] * size  # chance of `action` before each core action in every demo so far
+    after = [1.0] * size
+    for d in distinct:
+        rank = 0
+        slot = None
+        ranks = [0] * size
+        for a in d:
+            if a == action:
+                slot = rank
+            elif lo <= index[a] <= hi:
+                ranks[index[a] - lo] = rank
+                rank += 1
+        assert slot is not None
+        for j, r in enumerate(ranks):
+            ahead = max(0, r - first + 1)  # places before action j: first..r
+            if slot <= r:
+                before[j] *= ahead / places
+                after[j] = 0.0
+            else:
+                after[j] *= 1 - ahead / places
+                before[j] = 0.0
+    tests = 2 * size
+    smallest = min(x for x in before + after if x > 0.0) if any(before + after) else 1.0
+    return min(1.0, tests * smallest)
 
 
 # -- scopes --------------------------------------------------------------------------
@@ -387,7 +440,9 @@ def learn_robust(
     floating : "auto", list of str, or None
         ``"auto"`` finds floating actions: an action is floating when taking
         it out restores at least `min_bits` of structure, more than chance
-        would at level `alpha` if it were an ordinary member of its group
+        would at level `alpha` if it were an ordinary member of its group,
+        and it does not keep to one side of another action of its scope in
+        every demo more than a randomly placed action would at that level
         (see ``docs/robust.md``).
         A list names them; None means none.
     outliers : int
