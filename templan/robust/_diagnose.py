@@ -679,8 +679,10 @@ def diagnose_demos(
     All leave-one-out models cost O(K n) together (prefix and suffix
     combinations of the demos' generators); the chance level costs a few
     hundred draws of O(groups + K) each, plus per-(m, K) simulations of
-    u-groups kept for the process; the suggested edit costs O(n^2) per
-    suspect (O(n) beyond 1000 actions).  A mistake repeated in two demos
+    u-groups kept for the process; the three widest demos are judged
+    against the others without them, O(K n) each; the suggested edit costs
+    O(n^3) per suspect up to 64 actions, O(n^2) up to 1000 and O(n) beyond.
+    A mistake repeated in two demos
     supports itself and is not found; a mistake that makes the demo look
     like a clean one (two neighbours of a small group swapped, widening the
     model by a bit or two) cannot be told from one.
