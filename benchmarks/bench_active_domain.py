@@ -20,6 +20,11 @@ preconditions (checked).  Without the domain the person must reject every
 plan that breaks a precondition, so the session may end at a narrower
 model: ``reached_plain`` counts the valid plans that model allows.
 
+Each row also gives the time the session with the domain took per question
+(from ``propose()`` to the question, or to the end): the median, the
+slowest, and the median of each half of the session (it should not grow as
+the rejected plans pile up).
+
 Tasks: the shipped domains (the task is the domain's model, the first demo
 its first demonstration) and random domains
 (``random_domains.random_state_domain``: a random model of n actions with
@@ -67,9 +72,12 @@ def teach(task: Domain, first: tuple[str, ...], *, use_domain: bool) -> dict[str
     loose = _over(task, parse("[" + " ".join(task.actions) + "]"))  # preconditions only
     session = TeachingSession(list(first), domain=task if use_domain else None)
     proposed_invalid = 0
+    per_question = []  # seconds the session took to come up with each question (or to end)
     t0 = time.perf_counter()
-    while not session.done:
+    while True:
+        t = time.perf_counter()
         question = session.propose()
+        per_question.append(time.perf_counter() - t)
         if question is None:
             break
         plan = list(question.plan)
@@ -78,10 +86,15 @@ def teach(task: Domain, first: tuple[str, ...], *, use_domain: bool) -> dict[str
             proposed_invalid += 1
         session.answer(keeps and target.accepts(plan))
     seconds = time.perf_counter() - t0
+    half = len(per_question) // 2
     return {
         "questions": session.questions_asked,
         "proposed_invalid": proposed_invalid,
         "seconds": seconds,
+        "median_question": statistics.median(per_question),
+        "max_question": max(per_question),
+        "median_first_half": statistics.median(per_question[: max(1, half)]),
+        "median_second_half": statistics.median(per_question[half:]),
         "model": session.model,  # type: ignore[dict-item]
     }
 
@@ -109,6 +122,11 @@ def run_case(kind: str, task: Domain, first: tuple[str, ...]) -> dict[str, objec
         "same_valid_plans": same_valid_plans(task, with_domain["model"]),  # type: ignore[arg-type]
         "seconds_plain": round(plain["seconds"], 3),
         "seconds_domain": round(with_domain["seconds"], 3),
+        # per question with the domain: median, slowest, median of each half of the session
+        "median_question_domain": round(with_domain["median_question"], 4),
+        "max_question_domain": round(with_domain["max_question"], 3),
+        "median_first_half_domain": round(with_domain["median_first_half"], 4),
+        "median_second_half_domain": round(with_domain["median_second_half"], 4),
     }
 
 
@@ -146,6 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         invalid = sum(int(r["invalid_proposed"]) for r in group)  # type: ignore[call-overload]
         exact = sum(bool(r["same_valid_plans"]) for r in group)
         reached = sum(r["reached_plain"] == r["valid_plans"] for r in group)
+        for row in group:
+            print("  " + _line(row), flush=True)
         print(
             f"random {n:3d} ({args.seeds} domains): questions median {statistics.median(plain):g}"
             f" without the domain, {statistics.median(dom):g} with it (median ratio {ratio:.2f});"
@@ -171,7 +191,9 @@ def _line(row: dict[str, object]) -> str:
         f" {row['questions_plain']:4} questions without the domain, {row['questions_domain']:4}"
         f" with it; invalid proposals {row['invalid_proposed']}; task's valid plans reached"
         f" without the domain {row['reached_plain']}, with it {row['same_valid_plans']};"
-        f" {row['seconds_plain']} s / {row['seconds_domain']} s"
+        f" {row['seconds_plain']} s / {row['seconds_domain']} s; per question with the domain:"
+        f" median {row['median_question_domain']} s (halves {row['median_first_half_domain']}"
+        f" / {row['median_second_half_domain']}), slowest {row['max_question_domain']} s"
     )
 
 
