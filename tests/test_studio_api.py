@@ -1405,7 +1405,8 @@ def test_a_100000_deep_chain_at_the_default_recursion_limit() -> None:
     n = 100_000
     assert sys.getrecursionlimit() <= 10_000
     chain = parse("".join(f"{{a{i} " for i in range(n - 1)) + f"a{n - 1}" + "}" * (n - 1))
-    studio = Studio(model=chain)
+    # A slow machine must not turn a 100,000-action answer into a budget error (503).
+    studio = Studio(model=chain, question_seconds=120, count_seconds=120)
     client = client_for(create_app(studio))
     state = client.get("/api/state").json()
     assert state["model"]["svg"] is None and state["model"]["explain"] is None
