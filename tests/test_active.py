@@ -820,7 +820,7 @@ def test_with_a_domain_the_look_ups_agree_with_a_scan_of_every_answer(seed: int)
 
 
 def test_the_first_candidates_of_a_hidden_cover_come_in_the_order_of_all_candidates() -> None:
-    """The per-shape prefixes merged (what a hidden cover's generalisations use) = the full stream."""
+    """The per-shape prefixes merged (as a hidden cover's generalisations use) = the stream."""
     from templan.active import _candidates, _first_candidates
 
     rng = random.Random(5)
