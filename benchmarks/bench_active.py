@@ -469,17 +469,88 @@ def section_domain(args: argparse.Namespace) -> None:
     )
 
 
+# -- a ceiling for the choice between demos and questions ---------------------------------
+def section_ceiling(args: argparse.Namespace) -> None:
+    """Knowing the target: the best fixed number of demos, then questions only.
+
+    For each target, k = 1..5 demos of the person, then a session that asks
+    questions only and no final checks (``verify=False``); the cheapest k
+    per target is what a perfect choice between demos and questions could
+    reach with these questions (it ignores the final checks, so it is
+    optimistic).
+    """
+    print(
+        f"(ceiling) best fixed number of demos per target (k = 1..5, then questions only,"
+        f" no final checks), {args.ceiling} random targets of {args.ceiling_size} actions"
+        " and TESTER"
+    )
+    demos = [line.split() for line in TESTER.read_text().splitlines() if line.strip()]
+    tester = learn(demos)
+    rows = []
+    cases: list[tuple[str, TEM, float]] = []
+    for t in range(args.ceiling):
+        rng = random.Random(args.seed * 2718 + t)
+        target = random_tem(args.ceiling_size, rng=rng)
+        passive = statistics.mean(passive_demos(target, rng) for _ in range(args.passive_runs))
+        cases.append((f"random {t}", target, passive * args.ceiling_size))
+    cases.append(("TESTER", tester, 13.10 * len(tester.actions)))
+    best_ratios = []
+    for name, target, passive_cost in cases:
+        costs = []
+        for k in range(1, 6):
+            rng = random.Random(args.seed * 31 + k)
+            person = Person(target, rng)
+            session = TeachingSession(person.demo(), verify=False)
+            for _ in range(k - 1):
+                session.add_demo(person.demo())
+            teach(session, person, cap=20_000)
+            costs.append(session.cost)
+        best = min(costs)
+        ratio = best / passive_cost
+        if name != "TESTER":
+            best_ratios.append(ratio)
+        rows.append(
+            [name, len(target.actions), *costs, best, round(passive_cost, 1), round(ratio, 3)]
+        )
+        print(
+            f"  {name:10} costs with k = 1..5 demos: {costs}; best {best}"
+            f" = {ratio:.2f} of passive {passive_cost:.0f}"
+        )
+    print(f"  random targets: median best / passive {statistics.median(best_ratios):.2f}")
+    write_csv(
+        "active_ceiling",
+        [
+            "target",
+            "n",
+            "cost_k1",
+            "cost_k2",
+            "cost_k3",
+            "cost_k4",
+            "cost_k5",
+            "best",
+            "passive_cost",
+            "best_over_passive",
+        ],
+        rows,
+    )
+
+
 SECTIONS: dict[str, Callable[[argparse.Namespace], Any]] = {
     "tester": section_tester,
     "random": section_random,
     "wrong": section_wrong,
     "domain": section_domain,
+    "ceiling": section_ceiling,
 }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sections", default=",".join(SECTIONS), help="which sections to run")
+    parser.add_argument(
+        "--sections",
+        default="tester,random,wrong,domain",
+        help="which sections to run (or ceiling)",
+    )
     parser.add_argument("--seed", type=int, default=19, help="seed of the targets and people")
     parser.add_argument("--tester-runs", type=int, default=20, help="TESTER sessions")
     parser.add_argument("--passive-tester", type=int, default=1000, help="Chapter 5 runs on TESTER")
@@ -488,7 +559,9 @@ def main() -> None:
     parser.add_argument("--passive-runs", type=int, default=20, help="Chapter 5 runs per target")
     parser.add_argument("--long", type=int, default=8000, help="questions of the long session")
     parser.add_argument("--wrong", type=int, default=40, help="sessions with a wrong answer")
-    parser.add_argument("--domains", type=int, default=10, help="random domains")
+    parser.add_argument("--domains", type=int, default=4, help="random domains")
+    parser.add_argument("--ceiling", type=int, default=12, help="random targets of the ceiling")
+    parser.add_argument("--ceiling-size", type=int, default=60, help="their size")
     args = parser.parse_args()
     print(machine())
     for name in args.sections.split(","):

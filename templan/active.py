@@ -991,6 +991,8 @@ class TeachingSession:
         self._stuck = False
         self._revised: list[_Fact] = []
         self._profiles: dict[int, tuple[list[float], list[float]]] = {}
+        self._deferred: set[tuple[int, ...]] = set()
+        self._current: tuple[int, ...] | None = None
         self._rebuild()
 
     # -- state ---------------------------------------------------------------
@@ -1324,7 +1326,7 @@ class TeachingSession:
         for v in tree.preorder:
             sig = _signature(tree, v)
             node_of[sig] = v
-            stream = self._streams.get(sig)
+            stream = None if sig in self._deferred else self._streams.get(sig)
             if stream is None:
                 stream = _Stream(tree.kind[v], len(tree.children[v]))  # type: ignore[arg-type]
             streams[sig] = stream
@@ -1344,6 +1346,7 @@ class TeachingSession:
         self._merges = merges
         self._last_region: tuple[int, int] | None = None
         self._unseen: list[TEM] = []
+        self._deferred = set()  # groups whose candidates the preconditions hid, see _defer
 
     def _k_demos(self) -> int:
         """Demos seen: performed in the session, or those of the model it started from."""
@@ -1371,12 +1374,14 @@ class TeachingSession:
         return out
 
     def _next_candidate(self) -> tuple[float, _Candidate] | None:
+        self._current = None
         while self._merges:
             v = self._merges.pop(0)
             return _MERGE_KEY, ("C", v, 0, 0, ())
         heap = self._heap
         while heap:
             key, v, sig = heapq.heappop(heap)
+            self._current = sig
             stream = self._streams[sig]
             item = stream.pop()
             if stream.head is not None:
@@ -1585,7 +1590,7 @@ class TeachingSession:
             if plan is not None and plan not in self._asked:
                 return plan
             if plan is None:
-                self._unseen.append(cover)
+                self._defer(cover)
                 return None
         here = self._under(cover)
         mine = self._domain_count()
@@ -1593,7 +1598,7 @@ class TeachingSession:
             if here.count() == mine:
                 # the preconditions leave this generalisation no plan of its own;
                 # one above it may have some (see _next_unseen)
-                self._unseen.append(cover)
+                self._defer(cover)
                 return None
         except TemplanError:
             pass
@@ -1608,6 +1613,18 @@ class TeachingSession:
             if not self._model.accepts(plan) and plan not in self._asked:
                 return plan
         return None
+
+    def _defer(self, cover: TEM) -> None:
+        """Set aside a generalisation the preconditions hide (see :meth:`_next_unseen`).
+
+        Its group's candidates are drawn again once the model changes (the
+        generalisation of the new model may no longer be hidden, and the
+        list of hidden ones is made afresh), so no candidate is lost for
+        having been hidden once.
+        """
+        self._unseen.append(cover)
+        if self._current is not None:
+            self._deferred.add(self._current)
 
     def _domain_count(self) -> int:
         cached = getattr(self, "_count_cache", None)

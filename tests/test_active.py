@@ -695,3 +695,32 @@ def test_the_studio_asks_nothing_tea_decides_and_records_only_valid_demos() -> N
             assert free.accepts(demo)  # no recorded demo breaks the preconditions
     finally:
         studio.close()
+
+
+@pytest.mark.parametrize("name", ["tea", "table_setting", "warehouse_picking"])
+def test_with_a_domain_and_demos_asked_for_the_session_ends_at_the_valid_plans(
+    name: str,
+) -> None:
+    """A demo between hiding a generalisation and looking above it loses nothing.
+
+    (Before, the generalisations the preconditions hid were forgotten when a
+    demo changed the model: tea ended with 6 or 16 of its 24 valid plans.)
+    """
+    from templan import load_domain
+    from templan.active import _with_model
+
+    domain = load_domain(Path(__file__).resolve().parent.parent / f"domains/{name}/domain.yaml")
+    target = domain.model
+    free = _with_model(domain, parse("[" + " ".join(target.actions) + "]"))
+    for seed in range(6):
+        rng = random.Random(seed)
+        session = TeachingSession(domain.demonstrations[0], domain=domain, ask_for_demos=True)
+        while (item := session.propose()) is not None:
+            if isinstance(item, DemoRequest):
+                session.add_demo(domain.sample(rng))
+                continue
+            assert free.accepts(item.plan)
+            session.answer(target.accepts(item.plan) and free.accepts(item.plan))
+        final = session.model
+        assert all(target.accepts(p) for p in final.teaching_set())
+        assert _with_model(domain, final).count() == domain.count(), (name, seed, str(final))
