@@ -455,7 +455,7 @@ def section_domain(args: argparse.Namespace) -> None:
     )
     rows.append(["suggest_demos TESTER", len(tester.actions), len(plans), valid, "", "", ""])
     write_csv(
-        "active_domain",
+        "active_person_domain",
         [
             "domain",
             "n",

@@ -813,6 +813,8 @@ _SEARCH_KINDS = frozenset({"reverse", "reorder", "split"})
 _HIDDEN_SCALE = 36.0
 #: With a domain: how many generalisations of a hidden one to try.
 _UNSEEN_LOOK = 30
+#: With a domain: how many steps above the model a dissolved group is looked for.
+_UNSEEN_DEPTH = 2
 #: Rechecks at the end: ruled-out generalisations of the final model whose
 #: key (minus the log of their prior) is at most this are asked again.
 _RECHECK_KEY = 4.0
@@ -972,6 +974,13 @@ class TeachingSession:
             _check_domain(domain, tree, shown)
         self._domain = domain
         self._domains: dict[str, Domain] = {}
+        self._counts: dict[str, int] = {}
+        self._needs: list[int] | None = None
+        self._orders: _Orders | None = None
+        self._hidden_of: dict[tuple[Any, ...], bool] = {}
+        self._hidden_cands: list[tuple[tuple[int, ...], _Candidate]] = []
+        self._further: tuple[Tree | None, set[str]] = (None, set())
+        self._prefixes: dict[tuple[int, int, int], list[tuple[float, _Candidate]]] = {}
         self.ask_for_demos = bool(ask_for_demos)
         self._verify = bool(verify)
         self._start_model = model.copy()
@@ -991,8 +1000,6 @@ class TeachingSession:
         self._stuck = False
         self._revised: list[_Fact] = []
         self._profiles: dict[int, tuple[list[float], list[float]]] = {}
-        self._deferred: set[tuple[int, ...]] = set()
-        self._current: tuple[int, ...] | None = None
         self._rebuild()
 
     # -- state ---------------------------------------------------------------
@@ -1326,7 +1333,7 @@ class TeachingSession:
         for v in tree.preorder:
             sig = _signature(tree, v)
             node_of[sig] = v
-            stream = None if sig in self._deferred else self._streams.get(sig)
+            stream = self._streams.get(sig)
             if stream is None:
                 stream = _Stream(tree.kind[v], len(tree.children[v]))  # type: ignore[arg-type]
             streams[sig] = stream
@@ -1338,6 +1345,7 @@ class TeachingSession:
             p = parent[v]
             if p >= 0 and _full(tree, v) and _full(tree, p):
                 merges.append(v)
+        self._again = self._carried(streams, node_of)
         self._streams = streams
         self._node_of = node_of
         self._offset = {sig: offsets[v] for sig, v in node_of.items()}
@@ -1345,8 +1353,7 @@ class TeachingSession:
         self._heap = heap
         self._merges = merges
         self._last_region: tuple[int, int] | None = None
-        self._unseen: list[TEM] = []
-        self._deferred = set()  # groups whose candidates the preconditions hid, see _defer
+        self._unseen: list[TEM | tuple[str, ...] | _Deeper] = []  # hidden covers (or plans)
 
     def _k_demos(self) -> int:
         """Demos seen: performed in the session, or those of the model it started from."""
@@ -1374,14 +1381,14 @@ class TeachingSession:
         return out
 
     def _next_candidate(self) -> tuple[float, _Candidate] | None:
-        self._current = None
+        if self._again:  # hidden by the preconditions before the model grew: look again
+            return self._again.pop(0)
         while self._merges:
             v = self._merges.pop(0)
             return _MERGE_KEY, ("C", v, 0, 0, ())
         heap = self._heap
         while heap:
             key, v, sig = heapq.heappop(heap)
-            self._current = sig
             stream = self._streams[sig]
             item = stream.pop()
             if stream.head is not None:
@@ -1434,7 +1441,7 @@ class TeachingSession:
             return None
         return self._next_check()
 
-    def _next_unseen(self, cover: TEM) -> Question | None:
+    def _next_unseen(self, cover: TEM | tuple[str, ...] | _Deeper) -> Question | None:
         """A question one step above a generalisation the preconditions hide.
 
         `cover` adds no plan the domain allows, so asking about it is
@@ -1443,19 +1450,67 @@ class TeachingSession:
         ``c a b``).  The first :data:`_UNSEEN_LOOK` generalisations of
         `cover` are tried for a plan that the domain allows, the model
         rejects and no invalid answer rules out.
+
+        Every plan answered invalid in a session with a domain is one the
+        domain allows, so none lies in `cover` but not in the model: only
+        the covers of `cover` can hold one, and :class:`_CoverView` finds
+        them by look-ups.  A generalisation whose every new plan breaks a
+        precedence the preconditions force (:func:`_hidden_cover`) adds no
+        valid plan and is passed over without counting.  So each one costs
+        O(n) and, only when it may have a new valid plan, one learning step
+        and a count of its valid plans (kept per model).
+
+        A generalisation that dissolves a group and adds no valid plan
+        either is put aside in turn, and only its own dissolved groups are
+        tried, up to :data:`_UNSEEN_DEPTH` steps above the model: in
+        robot_kitting, ``{<gear_large...> <base_plate...>}`` beside
+        ``[<motor...> <gear_small...> <shaft...>]`` becomes one u-group of
+        the five only after the two are made one r-group (hidden: the motor
+        needs the base plate) and both are dissolved into it.
         """
+        entry = cover
+        depth = 1
+        if isinstance(cover, _Deeper):
+            depth, cover = cover.depth, cover.cover
+        elif isinstance(cover, tuple):  # a plan of it: the cover is the model with it
+            shown = cover
+            cover = self._model.copy()
+            cover.add(shown)
         tree = cover._require()
-        rejected = [f.plan for f in self._facts if not f.valid]
-        for number, cand in enumerate(_candidates(tree)):
-            if number >= _UNSEEN_LOOK:
-                break
+        view: _CoverView | None = None
+        need = self._need()
+        hidden = self._hidden_of
+        pos = self._index.pos
+        from .check import accepts_positions
+
+        for cand in _first_candidates(tree, _UNSEEN_LOOK, self._prefixes):
+            if cand[0] != "C":
+                if depth > 1:
+                    continue  # further up, only dissolved groups
+                key = (_signature(tree, cand[1]), *cand[:1], *cand[2:])
+                surely = hidden.get(key)
+                if surely is None:
+                    surely = hidden[key] = _hidden_cover(tree, cand, need)
+                if surely:
+                    continue  # no valid plan outside `cover`, so none outside the model
+            if view is None:
+                view = _CoverView(tree, self._index, self._order_index(), self._flip)
+                if view.inside:
+                    return None  # an invalid answer lies in it: so in every model above it
             witness = _witness(tree, self._start, cand)
+            killers = view.killers(witness)
+            if killers:
+                continue  # an invalid answer lies in it
             above = cover.copy()
             above.add(tuple(tree.names[i] for i in witness.order(tree.n)))
-            if any(above.accepts(r) for r in rejected):
-                continue
+            if killers is None:
+                atree = above._require()
+                if any(accepts_positions(atree, pos[i]) for i in view.suspects(witness)):
+                    continue
             plan = self._fresh_plan(above, self._model)
             if plan is None:
+                if cand[0] == "C" and depth < _UNSEEN_DEPTH:
+                    self._look_further(above, depth + 1)
                 continue
             base = _question(tree, witness, len(self._history) + 1)
             question = _reworded(base, plan)
@@ -1463,8 +1518,25 @@ class TeachingSession:
             self._last_region = None
             self._pending = question
             self._pending_witness = witness
+            self._unseen.insert(0, entry)  # after a "no", its other generalisations
             return question
         return None
+
+    def _look_further(self, above: TEM, depth: int) -> None:
+        """Put `above` aside too, if the domain leaves it no plan of its own (once per model)."""
+        try:
+            if self._count(above) != self._domain_count():
+                return  # it has some: the sampling missed them, or they were asked
+        except TemplanError:
+            return
+        tree, seen = self._further
+        if tree is not self._tree:
+            seen = set()
+            self._further = (self._tree, seen)
+        key = above.notation()
+        if key not in seen:
+            seen.add(key)
+            self._unseen.append(_Deeper(above, depth))
 
     def _open_witnesses(self) -> Iterator[_Witness]:
         """Every open question of the current model, in order (for suggest_demos)."""
@@ -1483,6 +1555,8 @@ class TeachingSession:
         plan = tuple(tree.names[i] for i in witness.order(n))
         if plan in self._asked:
             return None  # answered invalid already (a valid one would be in the model)
+        if self._domain is not None and witness.cand[0] != "C":
+            return self._open_domain_plan(witness, plan)
         suspects = self._suspects(witness)
         cover: TEM | None = None
         if suspects:
@@ -1579,6 +1653,65 @@ class TeachingSession:
         return False
 
     # -- domains ------------------------------------------------------------------------------
+    def _carried(
+        self, streams: dict[tuple[int, ...], _Stream], node_of: dict[tuple[int, ...], int]
+    ) -> list[tuple[float, _Candidate]]:
+        """The hidden covers to look at again after the model changed (see :meth:`_refresh`).
+
+        A cover the preconditions left no plan of its own went to
+        ``_unseen``, which a new model empties; the stream of its group is
+        kept when the group is unchanged, so it would never come again,
+        though with the grown model it may now have valid plans (or one
+        above it may).  Those candidates are asked about again, first,
+        on the group in the new tree.  After a rebuild every stream starts
+        over, so nothing is carried.
+        """
+        hidden, self._hidden_cands = self._hidden_cands, []
+        out: list[tuple[float, _Candidate]] = []
+        for sig, (typ, _, a, b, cuts) in hidden:
+            old = self._streams.get(sig)
+            if old is not None and streams.get(sig) is old:
+                out.append((0.0, (typ, node_of[sig], a, b, cuts)))
+        return out
+
+    def _open_domain_plan(self, witness: _Witness, plan: tuple[str, ...]) -> tuple[str, ...] | None:
+        """:meth:`_open_plan` with a domain, for a cover that is not a merge.
+
+        An invalid plan in the cover is found by look-ups, without learning
+        the cover (:meth:`_Orders.with_order`: the plans that order the
+        group's children as the cover's question does, then those with
+        the cover's ``N`` that break no other group).
+        """
+        tree = self._tree
+        typ, v = witness.cand[0], witness.cand[1]
+        order = _cand_order(tree, witness.cand)
+        index = self._index
+        cuts = frozenset(lo for lo, _ in witness.blocks[1:]) if typ == "A" else frozenset()
+        from .robust._diagnose import broken_nodes
+
+        non_flip, pos = index.non_flip, index.pos
+        for i in self._order_index().with_order(tree, v, order):
+            if non_flip[i] == cuts and all(x == v for x in broken_nodes(tree, pos[i])):
+                return None  # an invalid answer lies in it
+        if _hidden_cover(tree, witness.cand, self._need()):
+            self._hide(plan, witness)  # no valid plan of its own, surely: learnt if needed
+            return None
+        cover = self._model.copy()
+        cover.add(plan)
+        return self._domain_plan(cover, witness)
+
+    def _hide(self, cover: TEM | tuple[str, ...], witness: _Witness) -> None:
+        """Put `cover` (or its plan) aside, and remember its candidate for a grown model."""
+        self._unseen.append(cover)
+        self._hidden_cands.append((_signature(self._tree, witness.cand[1]), witness.cand))
+
+    def _order_index(self) -> _Orders:
+        """The session's :class:`_Orders` (made again when the index is rebuilt)."""
+        orders = self._orders
+        if orders is None or orders.index is not self._index:
+            orders = self._orders = _Orders(self._index)
+        return orders
+
     def _domain_plan(self, cover: TEM, witness: _Witness) -> tuple[str, ...] | None:
         """A plan of `cover`, not of the model, valid under the domain; None if none is."""
         domain = self._domain
@@ -1590,18 +1723,18 @@ class TeachingSession:
             if plan is not None and plan not in self._asked:
                 return plan
             if plan is None:
-                self._defer(cover)
+                self._hide(cover, witness)
                 return None
-        here = self._under(cover)
         mine = self._domain_count()
         try:
-            if here.count() == mine:
+            if self._count(cover) == mine:
                 # the preconditions leave this generalisation no plan of its own;
                 # one above it may have some (see _next_unseen)
-                self._defer(cover)
+                self._unseen.append(cover)
                 return None
         except TemplanError:
             pass
+        here = self._under(cover)
         for _ in range(64):
             try:
                 plan = here.sample(rng)
@@ -1614,37 +1747,42 @@ class TeachingSession:
                 return plan
         return None
 
-    def _defer(self, cover: TEM) -> None:
-        """Set aside a generalisation the preconditions hide (see :meth:`_next_unseen`).
-
-        Its group's candidates are drawn again once the model changes (the
-        generalisation of the new model may no longer be hidden, and the
-        list of hidden ones is made afresh), so no candidate is lost for
-        having been hidden once.
-        """
-        self._unseen.append(cover)
-        if self._current is not None:
-            self._deferred.add(self._current)
+    def _need(self) -> list[int]:
+        """The precedences every valid plan keeps (:func:`_precedences`), made once."""
+        need = self._needs
+        if need is None:
+            assert self._domain is not None
+            need = self._needs = _precedences(self._domain, self._start)
+        return need
 
     def _domain_count(self) -> int:
-        cached = getattr(self, "_count_cache", None)
-        if cached is not None and cached[0] is self._tree:
-            return cached[1]  # type: ignore[no-any-return]
-        assert self._domain is not None
-        count = self._under(self._model).count()
-        self._count_cache = (self._tree, count)
+        """The current model's valid plans under the domain."""
+        return self._count(self._model)
+
+    def _count(self, model: TEM) -> int:
+        """`model`'s valid plans under the domain, kept per model for the whole session."""
+        key = model.notation()
+        counts = self._counts
+        count = counts.get(key)
+        if count is None:
+            count = counts[key] = self._under(model, key).count()
         return count
 
-    def _under(self, model: TEM) -> Domain:
-        """The session's preconditions over `model` (kept per model: counts are memoised)."""
+    def _under(self, model: TEM, key: str | None = None) -> Domain:
+        """The session's preconditions over `model` (kept per model: counts are memoised).
+
+        The last 256 models used are kept (`key` is `model`'s notation).
+        """
         assert self._domain is not None
-        key = model.notation()
+        if key is None:
+            key = model.notation()
         cache = self._domains
-        here = cache.get(key)
+        here = cache.pop(key, None)
         if here is None:
-            if len(cache) > 256:
-                cache.clear()
-            here = cache[key] = _with_model(self._domain, model)
+            if len(cache) >= 256:
+                del cache[next(iter(cache))]  # the least recently used
+            here = _with_model(self._domain, model)
+        cache[key] = here  # (re)inserted last: the most recent
         return here
 
     # -- verification -----------------------------------------------------------------------
@@ -1730,12 +1868,12 @@ class TeachingSession:
         """A plan of `cover` that `base` rejects and that was not asked yet."""
         rng = self._rng
         if self._domain is not None:
-            here = self._under(cover)
             try:
-                if here.count() == self._under(base).count():
+                if self._count(cover) == self._count(base):
                     return None  # no plan of the domain outside `base`
             except TemplanError:
                 pass
+            here = self._under(cover)
             for _ in range(64):
                 try:
                     plan = here.sample(rng)
@@ -1945,6 +2083,347 @@ def _check_domain(domain: Domain, tree: Tree, shown: Sequence[tuple[str, ...]]) 
         verdict = _with_model(domain, learn([plan])).validate(plan)
         if not verdict:
             raise DemoError(f"the demo breaks the domain's preconditions: {verdict.problems[0]}")
+
+
+def _first_candidates(
+    tree: Tree, limit: int, prefixes: dict[tuple[int, int, int], list[tuple[float, _Candidate]]]
+) -> Iterator[_Candidate]:
+    """The first `limit` candidates of :func:`_candidates`, in the same order, faster.
+
+    A group's candidates depend only on its kind and number of children,
+    so the first `limit` of each (kind, k) are made once (`prefixes`, kept
+    by the caller) and merged by key, ties to the earlier group as there.
+    O(groups + limit log groups).
+    """
+    kind, children, parent = tree.kind, tree.children, tree.parent
+    heap: list[tuple[float, int, int, list[tuple[float, _Candidate]], int]] = []
+    rank = 0
+    for v in tree.preorder:
+        kids = children[v]
+        assert kids is not None
+        k = len(kids)
+        if kind[v] == S or (kind[v] == R and k >= 3):
+            items = prefixes.get((kind[v], k, limit))
+            if items is None:
+                stream = _s_group_candidates(0, k) if kind[v] == S else _r_group_candidates(0, k)
+                items = prefixes[(kind[v], k, limit)] = list(itertools.islice(stream, limit))
+            if items:
+                heap.append((items[0][0], rank, 0, items, v))
+            rank += 1
+        p = parent[v]
+        if p >= 0 and _full(tree, v) and _full(tree, p):
+            heap.append((_MERGE_KEY, rank, 0, [(_MERGE_KEY, ("C", 0, 0, 0, ()))], v))
+            rank += 1
+    heapq.heapify(heap)
+    for _ in range(limit):
+        if not heap:
+            return
+        _, r, at, items, v = heap[0]
+        typ, _, a, b, cuts = items[at][1]
+        yield (typ, v, a, b, cuts)
+        if at + 1 < len(items):
+            heapq.heapreplace(heap, (items[at + 1][0], r, at + 1, items, v))
+        else:
+            heapq.heappop(heap)
+
+
+class _Deeper:
+    """A model more than one step above the current one, put aside (see ``_next_unseen``)."""
+
+    __slots__ = ("cover", "depth")
+
+    def __init__(self, cover: TEM, depth: int):
+        self.cover = cover
+        self.depth = depth
+
+
+class _Orders:
+    """How the plans answered invalid order the children of each group, worked out once.
+
+    Kept for the whole session (for one :class:`_Index`: a revised answer
+    rebuilds it), per group signature (span, kind and children, so the
+    same group in different models shares its entry).
+    """
+
+    __slots__ = ("by_group", "by_order", "index")
+
+    def __init__(self, index: _Index):
+        self.index = index
+        self.by_group: dict[tuple[int, ...], dict[int, tuple[int, ...] | None]] = {}
+        self.by_order: dict[tuple[int, ...], tuple[list[int], dict[tuple[int, ...], list[int]]]]
+        self.by_order = {}
+
+    def with_order(self, tree: Tree, v: int, order: tuple[int, ...]) -> list[int]:
+        """Every invalid plan that orders `v`'s children as `order` (its span in one piece).
+
+        The plans are filed by their order when `v`'s signature is first
+        looked up, and the new ones at each later look-up: O(size of v)
+        per plan and group signature over the session.
+        """
+        sig = _signature(tree, v)
+        entry = self.by_order.get(sig)
+        if entry is None:
+            entry = self.by_order[sig] = ([0], {})
+        done, orders = entry
+        known, work = self.of(tree, v)
+        for i in range(done[0], len(self.index.pos)):
+            mine = known[i] if i in known else work(i)
+            if mine is not None:
+                orders.setdefault(mine, []).append(i)
+        done[0] = len(self.index.pos)
+        return orders.get(order, [])
+
+    def of(self, tree: Tree, v: int) -> tuple[dict[int, tuple[int, ...] | None], Any]:
+        """The orders known for `v`'s signature, and a function to work one out."""
+        sig = _signature(tree, v)
+        known = self.by_group.get(sig)
+        if known is None:
+            known = self.by_group[sig] = {}
+        pos = self.index.pos
+
+        def work(i: int) -> tuple[int, ...] | None:
+            order = known[i] = _child_order(tree, v, pos[i])
+            return order
+
+        return known, work
+
+
+class _CoverView:
+    """The plans answered invalid that lie in the covers of one model.
+
+    `tree` is a model above the session's current one (`flips`: the
+    current one's flip table; `index` and `orders`: the session's invalid
+    plans).  A plan ``r`` that `tree` rejects lies in a cover ``Y`` of
+    `tree` exactly when it breaks no group of `tree` but the one ``Y``
+    changes, and orders that group's children as ``Y``'s own question does
+    (its span in one piece; an r-group either way round), so that its
+    ``N(r)`` (the neighbours of the reference that ``r`` reverses and
+    `tree` never does) is ``Y``'s block boundaries when ``Y`` makes a run
+    of an s-group an r-group, and empty otherwise (see :class:`_Index`).
+    For a merge, the group dissolved and its parent may be broken.  ``N``
+    relative to `tree` is the index's ``N`` (relative to the current
+    model) less the boundaries `tree` opens: the view starts in O(1) per
+    invalid plan, and a look-up costs O(1) per plan of its bucket (the
+    orders are worked out once per group, :class:`_Orders`).
+    """
+
+    __slots__ = ("broken", "by_cuts", "empty", "index", "inside", "opened", "orders", "tree")
+
+    def __init__(self, tree: Tree, index: _Index, orders: _Orders, flips: Sequence[bool]):
+        self.tree = tree
+        self.index = index
+        self.orders = orders
+        mine = _flips(tree)
+        self.opened = [b for b in range(1, tree.n) if mine[b] and not flips[b]]
+        self.by_cuts: dict[frozenset[int], list[int]] | None = None
+        self.empty: list[int] | None = None
+        # Plans the current model accepts (a "no" to a confirming question).
+        # No other invalid plan lies in `tree`: see _next_unseen.
+        self.inside = bool(index.breaking(frozenset()))
+        self.broken: dict[frozenset[tuple[int, int]], list[int]] | None = None
+
+    def _with_rest(self, cuts: frozenset[int]) -> list[int]:
+        """The invalid plans whose ``N`` relative to `tree` is `cuts`.
+
+        Their ``N`` relative to the current model is `cuts` and some of the
+        boundaries `tree` opens: the index's buckets of those, when `tree`
+        opens a few (as a cover does), else one pass over every plan.
+        """
+        index, opened = self.index, self.opened
+        if len(opened) <= 6:
+            out: list[int] = []
+            if not cuts:
+                out.extend(index.broken_of)  # the plans with an empty N
+            for size in range(len(opened) + 1):
+                for extra in itertools.combinations(opened, size):
+                    key = cuts.union(extra)
+                    if key:
+                        out.extend(index.by_cuts.get(key, ()))
+            return out
+        if self.by_cuts is None:
+            self.by_cuts = {}
+            mine = set(opened)
+            for i, nf in enumerate(index.non_flip):
+                self.by_cuts.setdefault(frozenset(nf - mine), []).append(i)
+        return self.by_cuts.get(cuts, [])
+
+    def _empty(self) -> list[int]:
+        if self.empty is None:
+            self.empty = self._with_rest(frozenset())
+        return self.empty
+
+    def killers(self, witness: _Witness) -> list[int] | None:
+        """An invalid plan in the cover of `witness` (a list of one), or none.
+
+        None for a merge (not worked out here: see :meth:`suspects`).
+        Exact for the other covers: O(1) for each plan of the bucket, and
+        O(n) for each plan that orders the group's children as the cover's
+        question does, until one breaks no other group.
+        """
+        tree = self.tree
+        typ = witness.cand[0]
+        v = witness.cand[1]
+        if typ == "A":
+            bucket = self._with_rest(frozenset(lo for lo, _ in witness.blocks[1:]))
+        elif typ == "B":
+            bucket = self._empty()
+        else:
+            return None
+        if not bucket:
+            return []
+        order = _cand_order(tree, witness.cand)
+        from .robust._diagnose import broken_nodes
+
+        known, work = self.orders.of(tree, v)
+        pos = self.index.pos
+        for i in bucket:
+            mine = known[i] if i in known else work(i)
+            if mine == order and all(x == v for x in broken_nodes(tree, pos[i])):
+                return [i]
+        return []
+
+    def suspects(self, witness: _Witness) -> list[int]:
+        """The invalid plans that could lie in the cover of `witness` (a superset)."""
+        found = self.killers(witness)
+        if found is not None:
+            return found
+        tree = self.tree
+        if self.broken is None:
+            from .robust._diagnose import broken_nodes
+
+            start, end = tree.start, tree.end
+            pos = self.index.pos
+            self.broken = {}
+            for i in self._empty():
+                key = frozenset((start[v], end[v]) for v in broken_nodes(tree, pos[i]))
+                self.broken.setdefault(key, []).append(i)
+        w = witness.cand[1]
+        p = tree.parent[w]
+        span_w = (tree.start[w], tree.end[w])
+        span_p = (tree.start[p], tree.end[p])
+        broken = self.broken
+        return broken.get(frozenset({span_w}), []) + broken.get(frozenset({span_w, span_p}), [])
+
+
+def _child_order(tree: Tree, v: int, pos: Sequence[int]) -> tuple[int, ...] | None:
+    """The order (0..k-1) of `v`'s children in the plan `pos`, r-groups read one way.
+
+    None when `v`'s actions are not consecutive in the plan.  O(size of v).
+    """
+    kids = tree.children[v]
+    assert kids is not None
+    start, end = tree.start, tree.end
+    span = pos[start[v] : end[v] + 1]
+    if max(span) - min(span) != end[v] - start[v]:
+        return None
+    first = [min(pos[start[c] : end[c] + 1]) for c in kids]
+    seq = tuple(sorted(range(len(kids)), key=first.__getitem__))
+    if tree.kind[v] == R and seq[0] > seq[-1]:
+        seq = seq[::-1]
+    return seq
+
+
+def _cand_order(tree: Tree, cand: _Candidate) -> tuple[int, ...]:
+    """The order (0..k-1) of the group's children in the plan of a candidate (not a merge).
+
+    The same as :func:`_child_order` of its witness's plan, in O(k).
+    """
+    _, v, a, b, cuts = cand
+    kids = tree.children[v]
+    assert kids is not None
+    k = len(kids)
+    edges = (0, *cuts, b - a + 1)
+    run: list[int] = []
+    for x, y in reversed(list(zip(edges, edges[1:]))):
+        run.extend(range(a + x, a + y))
+    seq = (*range(a), *run, *range(b + 1, k))
+    if tree.kind[v] == R and seq[0] > seq[-1]:
+        seq = seq[::-1]
+    return seq
+
+
+def _precedences(domain: Domain, tree: Tree) -> list[int]:
+    """``need[y]``: a bit mask of the actions that precede action y in every valid plan.
+
+    Sound, not complete: the ``after:`` lists; an action requiring a fact
+    the initial state lacks and only one other action adds comes after
+    that action; one requiring an initial fact that nothing adds comes
+    before every other action deleting it; then the transitive closure.
+    Positions are `tree`'s (the reference order).  O(n^2 / word).
+    """
+    index = tree.index
+    actions = domain.actions
+    initial = domain.initial
+    adders: dict[str, list[int]] = {}
+    deleters: dict[str, list[int]] = {}
+    for name, action in actions.items():
+        for fact in action.adds:
+            adders.setdefault(fact, []).append(index[name])
+        for fact in action.deletes:
+            deleters.setdefault(fact, []).append(index[name])
+    need = [0] * tree.n
+    for name, action in actions.items():
+        y = index[name]
+        for before in action.after:
+            need[y] |= 1 << index[before]
+        for fact in action.requires:
+            others = [x for x in adders.get(fact, ()) if x != y]
+            if fact not in initial and len(others) == 1:
+                need[y] |= 1 << others[0]
+            if fact in initial and not adders.get(fact):
+                for x in deleters.get(fact, ()):
+                    if x != y:
+                        need[x] |= 1 << y
+    changed = True
+    while changed:  # closure: at most n rounds, usually two or three
+        changed = False
+        for y in range(tree.n):
+            mask = need[y]
+            grown = mask
+            rest = mask
+            while rest:
+                low = rest & -rest
+                grown |= need[low.bit_length() - 1]
+                rest ^= low
+            if grown != mask:
+                need[y] = grown
+                changed = True
+    return need
+
+
+def _breaks_order(tree: Tree, v: int, order: Sequence[int], need: Sequence[int]) -> bool:
+    """Do `v`'s children in `order` put an action before one that must precede it?"""
+    kids = tree.children[v]
+    assert kids is not None
+    start, end = tree.start, tree.end
+    later = 0
+    for j in reversed(order):
+        c = kids[j]
+        mask = ((1 << (end[c] + 1)) - 1) ^ ((1 << start[c]) - 1)
+        want = 0
+        for y in range(start[c], end[c] + 1):
+            want |= need[y]
+        if want & later:
+            return True
+        later |= mask
+    return False
+
+
+def _hidden_cover(tree: Tree, cand: _Candidate, need: Sequence[int]) -> bool:
+    """Do the preconditions surely leave the cover `cand` of `tree` no plan outside `tree`?
+
+    Its plans outside `tree` order the group's children as its question does
+    (an r-group's also the other way round); when every such order puts an
+    action before one that must precede it (:func:`_precedences`), none is
+    valid.  Merges are not worked out (False).  O(size of the group).
+    """
+    typ, v = cand[0], cand[1]
+    if typ == "C":
+        return False
+    order = _cand_order(tree, cand)
+    if not _breaks_order(tree, v, order, need):
+        return False
+    return typ == "A" or _breaks_order(tree, v, order[::-1], need)
 
 
 def _with_model(domain: Domain, model: TEM) -> Domain:
