@@ -1,6 +1,6 @@
 """Active teaching with and without a domain: questions asked, side by side.
 
-    python benchmarks/bench_active_domain.py [--seeds 10] [--sizes 10,20,30]
+    python benchmarks/bench_active_domain.py [--seeds 3] [--sizes 10,20]
 
 A :class:`templan.active.TeachingSession` starts from one valid demo and
 asks until it is done; the person is simulated from a hidden task: a plan
@@ -132,13 +132,13 @@ def run_case(kind: str, task: Domain, first: tuple[str, ...]) -> dict[str, objec
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=10, help="random domains per size")
+    parser.add_argument("--seeds", type=int, default=3, help="random domains per size (10: hours)")
     parser.add_argument(
         "--domains",
         default="bookshelf_assembly,pcr_setup,table_setting,tea,warehouse_picking,robot_kitting",
         help="shipped domains to teach (comma-separated)",
     )
-    parser.add_argument("--sizes", default="10,20,30", help="actions of the random domains")
+    parser.add_argument("--sizes", default="10,20", help="actions of the random domains")
     args = parser.parse_args(argv)
     print(machine())
     rows: list[dict[str, object]] = []
