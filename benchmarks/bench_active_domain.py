@@ -51,25 +51,15 @@ from random_domains import random_state_domain
 from templan import TEM, load_domain, parse
 from templan.active import TeachingSession
 from templan.domain import Domain
+from templan.domain.teach import _with_model
 
 from harness import machine, write_csv
-
-
-def _over(domain: Domain, model: TEM) -> Domain:
-    """The domain's preconditions over another model."""
-    return Domain(
-        name=domain.name,
-        model=model,
-        actions=domain.actions,
-        initial=tuple(domain.initial),
-        goal=tuple(domain.goal),
-    )
 
 
 def teach(task: Domain, first: tuple[str, ...], *, use_domain: bool) -> dict[str, float]:
     """One session against `task`; its questions, wrong proposals and final model."""
     target = task.model
-    loose = _over(task, parse("[" + " ".join(task.actions) + "]"))  # preconditions only
+    loose = _with_model(task, parse("[" + " ".join(task.actions) + "]"))  # preconditions only
     session = TeachingSession(list(first), domain=task if use_domain else None)
     proposed_invalid = 0
     per_question = []  # seconds the session took to come up with each question (or to end)
@@ -101,7 +91,7 @@ def teach(task: Domain, first: tuple[str, ...], *, use_domain: bool) -> dict[str
 
 def same_valid_plans(task: Domain, model: TEM) -> bool:
     """Whether `model` has the same valid plans as the task under its preconditions."""
-    mine = _over(task, model)
+    mine = _with_model(task, model)
     count = mine.count()
     if count != task.count():
         return False
@@ -116,7 +106,7 @@ def run_case(kind: str, task: Domain, first: tuple[str, ...]) -> dict[str, objec
         "actions": len(task.actions),
         "valid_plans": task.count(),
         "questions_plain": plain["questions"],
-        "reached_plain": _over(task, plain["model"]).count(),  # type: ignore[arg-type]
+        "reached_plain": _with_model(task, plain["model"]).count(),  # type: ignore[arg-type]
         "questions_domain": with_domain["questions"],
         "invalid_proposed": with_domain["proposed_invalid"],
         "same_valid_plans": same_valid_plans(task, with_domain["model"]),  # type: ignore[arg-type]

@@ -1735,13 +1735,12 @@ class TeachingSession:
         except TemplanError:
             pass
         here = self._under(cover)
-        for _ in range(64):
-            try:
-                plan = here.sample(rng)
-            except TemplanError:
-                return None
-            if not self._model.accepts(plan) and plan not in self._asked:
-                return plan
+        try:
+            plan = self._draw_outside(here, self._model)
+        except TemplanError:
+            return None
+        if plan is not None:
+            return plan
         for plan in here.plans(limit=100_000):
             if not self._model.accepts(plan) and plan not in self._asked:
                 return plan
@@ -1864,6 +1863,17 @@ class TeachingSession:
                 out.append((typ, v, a, b, cuts))
         return out
 
+    def _draw_outside(self, here: Domain, base: TEM) -> tuple[str, ...] | None:
+        """Up to 64 uniform valid plans of `here`: the first that `base` rejects and was not asked.
+
+        Raises what ``here.sample`` raises (a :class:`TemplanError`) when it cannot draw.
+        """
+        for _ in range(64):
+            plan = here.sample(self._rng)
+            if not base.accepts(plan) and plan not in self._asked:
+                return plan
+        return None
+
     def _fresh_plan(self, cover: TEM, base: TEM) -> tuple[str, ...] | None:
         """A plan of `cover` that `base` rejects and that was not asked yet."""
         rng = self._rng
@@ -1873,15 +1883,10 @@ class TeachingSession:
                     return None  # no plan of the domain outside `base`
             except TemplanError:
                 pass
-            here = self._under(cover)
-            for _ in range(64):
-                try:
-                    plan = here.sample(rng)
-                except TemplanError:
-                    return None
-                if not base.accepts(plan) and plan not in self._asked:
-                    return plan
-            return None
+            try:
+                return self._draw_outside(self._under(cover), base)
+            except TemplanError:
+                return None
         for _ in range(64):
             plan = cover.sample(rng)
             if not base.accepts(plan) and plan not in self._asked:
@@ -2427,16 +2432,10 @@ def _hidden_cover(tree: Tree, cand: _Candidate, need: Sequence[int]) -> bool:
 
 
 def _with_model(domain: Domain, model: TEM) -> Domain:
-    """The same preconditions over another model (through the public constructor)."""
-    from .domain import Domain as _Domain
+    """The same preconditions over another model (see :mod:`templan.domain.teach`)."""
+    from .domain.teach import _with_model as with_model
 
-    return _Domain(
-        name=domain.name,
-        model=model,
-        actions=domain.actions,
-        initial=tuple(domain.initial),
-        goal=tuple(domain.goal),
-    )
+    return with_model(domain, model)
 
 
 def _forced(cover: TEM, witness: _Witness) -> TEM:

@@ -15,7 +15,6 @@ is :func:`explain`.
 
 from __future__ import annotations
 
-import math
 import sys
 import types
 from collections.abc import Mapping
@@ -45,16 +44,7 @@ def plan_count_text(count: int) -> str:
     """  # noqa: RUF002
     if count == 1:
         return "1 valid plan"
-    if count.bit_length() <= 100:  # at most 31 digits: exact
-        return f"{count:,} valid plans"
-    # log10 without turning a huge int into text (Python limits that).
-    shift = max(0, count.bit_length() - 60)
-    log = math.log10(count >> shift) + shift * math.log10(2)
-    exponent = math.floor(log)
-    mantissa = 10 ** (log - exponent)
-    if mantissa >= 9.95:
-        mantissa, exponent = 1.0, exponent + 1
-    return f"about {mantissa:.1f} × 10^{exponent} valid plans"  # noqa: RUF001
+    return f"{short_count(count)} valid plans"
 
 
 def _join(items: list[str], max_items: int) -> str:
