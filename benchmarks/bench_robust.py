@@ -1,7 +1,8 @@
 """Robust learning on injections it draws itself: outliers, floaters, variants, clean data.
 
 Run ``python benchmarks/bench_robust.py`` (``--quick`` for a smaller run,
-``--captaincook PATH`` to add real recordings, see below).  Writes
+``--captaincook PATH`` to add real recordings, see below; ``--seed S`` for fresh
+draws, 0 the published ones).  Writes
 ``benchmarks/results/robust_*.csv`` and prints one table per experiment,
 reported per number of clean demos K.
 
@@ -378,7 +379,14 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer trials")
     parser.add_argument("--captaincook", type=Path, help="a checkout of CaptainCook4D/annotations")
     parser.add_argument("--only", help="run one experiment: outliers, floaters, clean, ...")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="added to every experiment's seed (0: the published figures; others: fresh draws)",
+    )
     args = parser.parse_args()
+    base = args.seed * 100
     quick = args.quick
     t0 = time.time()
     print(machine())
@@ -390,7 +398,7 @@ def main() -> None:
         trials = 20 if quick else 100
         print(f"\noutliers: K clean demos + 1 mistaken, learn(outliers=1); {trials} sets per row")
         print(f"{'K':>3} {'mistake':<12} {'found':>6} {'%':>6} {'clean set aside':>16}")
-        rows = outliers(trials, seed=1)
+        rows = outliers(trials, seed=base + 1)
         for k, kind, n, found, wrong in rows:
             print(f"{k:>3} {kind:<12} {found:>6} {100 * found / n:>6.1f} {wrong:>16}")
         for kind in ("permutation", "swap"):
@@ -405,7 +413,7 @@ def main() -> None:
             f"\nfloaters: K clean demos, one action moved at random, floating='auto'; {trials} sets"
         )
         print(f"{'K':>3} {'found':>6} {'%':>6} {'other named':>12} {'missed':>7}")
-        rows = floaters(trials, seed=2)
+        rows = floaters(trials, seed=base + 2)
         for k, n, found, wrong, missed in rows:
             print(f"{k:>3} {found:>6} {100 * found / n:>6.1f} {wrong:>12} {missed:>7}")
         write_csv("robust_floating", ["clean_demos", "sets", "found", "wrong", "missed"], rows)
@@ -414,7 +422,7 @@ def main() -> None:
         trials = 30 if quick else 150
         print(f"\nclean data: K clean demos, nothing injected; {trials} sets per row")
         print(f"{'K':>3} {'demo set aside':>15} {'floater named':>14}")
-        rows = clean(trials, seed=3)
+        rows = clean(trials, seed=base + 3)
         for k, n, aside, floating in rows:
             print(
                 f"{k:>3} {aside:>8} ({100 * aside / n:.1f}%)"
@@ -425,7 +433,7 @@ def main() -> None:
     if want("variants"):
         trials = 30 if quick else 200
         print(f"\nvariants: learn_variants(optional='auto'); {trials} sets per row")
-        rows = variants(trials, seed=4)
+        rows = variants(trials, seed=base + 4)
         for case, n, exact in rows:
             print(f"  {case:<54} {exact:>4} / {n}")
         write_csv("robust_variants", ["case", "sets", "exact"], rows)
@@ -435,7 +443,7 @@ def main() -> None:
         print("\nTESTER: one action X at a random position of every demo (found, wrong, missed)")
         rows = []
         for extra in (0, 1, 7):
-            found, wrong, missed = tester_floating(trials, extra, seed=1)
+            found, wrong, missed = tester_floating(trials, extra, seed=base + 1)
             rows.append((3 + extra, trials, found, wrong, missed))
             print(
                 f"  {3 + extra:>2} demos: {found} / {trials}, other named {wrong}, missed {missed}"
@@ -445,7 +453,7 @@ def main() -> None:
     if args.captaincook is not None and want("captaincook"):
         print("\nreal recordings (CaptainCook4D): per recipe")
         print(f"  {'recipe':<34} {'rec':>4} {'aside':>6} {'float':>6} {'plain':>6} {'robust':>7}")
-        rows = captaincook(args.captaincook, seed=5)
+        rows = captaincook(args.captaincook, seed=base + 5)
         for recipe, n, aside, floating, plain, robust in rows:
             print(f"  {recipe:<34} {n:>4} {aside:>6} {floating:>6} {plain:>6} {robust:>7}")
         total = sum(r[1] for r in rows)  # type: ignore[misc]
