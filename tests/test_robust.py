@@ -552,6 +552,87 @@ def test_a_floater_that_breaks_groups_of_the_parent_is_found() -> None:
     assert str(model.core) == "{{f e} i h {j {c g} b a d}}"
 
 
+def test_evidence_is_the_whole_model_likelihood_ratio() -> None:
+    """The likelihood ratio computed from a candidate's u-group and parent
+    equals the one of the whole models, learned with and without it."""
+    from templan.robust._detect import candidates
+    from templan.robust._learn import _evidence, _orders
+
+    rng = random.Random(11)
+    checked = 0
+    for _ in range(150):
+        m = parse(ref_text(random_model(rng, rng.randint(4, 12))))
+        demos = [list(m.sample(rng)) for _ in range(rng.randint(2, 5))]
+        if rng.random() < 0.7:
+            demos = inject(demos, rng)
+        demos = [list(d) for d in dict.fromkeys(tuple(d) for d in demos)]
+        plain = learn(demos)
+        tree = plain._require()
+        for c in candidates(tree, _orders(tree, demos)):
+            core = learn([[a for a in d if a != c.action] for d in demos])
+            whole = len(demos) * (
+                math.log2(plain.count()) - math.log2(core.count()) - math.log2(tree.n)
+            )
+            assert _evidence(c.bits, c.k, len(demos), tree.n) == pytest.approx(whole)
+            checked += 1
+    assert checked >= 100
+
+
+def test_a_floater_in_three_demos_is_found_by_its_likelihood(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Three demos of a random model of 11 actions (bench_robust.py, seed 1),
+    'a' moved at random: it restores 7.3 bits in a u-group of 8, which an
+    ordinary member does by chance in 2% of arrangements (templan once asked
+    for 1%), and the demos are 2^20 times likelier with it floating."""
+    demos = [
+        d.split()
+        for d in ["a c i k g b d f e h j", "j b f h a e d i c k g", "d f h e a b j c i k g"]
+    ]
+    assert str(learn(demos)) == "[a <{c i} k g> b d f e h j]"
+    model = learn(demos, floating="auto")
+    assert model.floating == ("a",)
+    assert str(model.core) == "{<{c i} k g> {{b {d <f {e h}>}} j}}"
+    (found,) = model.report.floating
+    assert found.bits == pytest.approx(math.log2(learn(demos).count() / model.core.count() / 8))
+    assert 0.01 < found.p_value < 0.025
+    assert found.evidence == pytest.approx(3 * (found.bits + 3 - math.log2(11)))
+    with monkeypatch.context() as patch:  # at the former chance level it is missed
+        patch.setattr("templan.robust._learn.CHANCE_FACTOR", 1.0)
+        assert learn(demos, floating="auto").floating == ()
+
+
+def test_structure_without_likelihood_is_not_floating(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Three clean demos of {a5 [[a7 a6 a4] <a2 a0> {a3 a1} a9] a8}
+    (bench_robust.py, seed 1): removing a9 restores 3.6 bits by chance,
+    p < 0.01, which templan once called floating; but the demos are only
+    2^6.8 times likelier with it floating, short of 4 / alpha."""
+    demos = [
+        d.split()
+        for d in [
+            "a8 a1 a3 a2 a0 a9 a6 a4 a7 a5",
+            "a5 a9 a4 a7 a6 a1 a3 a2 a0 a8",
+            "a5 a4 a7 a6 a3 a1 a9 a2 a0 a8",
+        ]
+    ]
+    assert learn(demos, floating="auto").floating == ()
+    with monkeypatch.context() as patch:
+        patch.setattr("templan.robust._learn._evidence", lambda *args: 99.0)
+        assert learn(demos, floating="auto").floating == ("a9",)
+
+
+@pytest.mark.parametrize("k", [3, 4, 6, 10])
+def test_no_floater_in_clean_demos_of_fixed_random_models(k: int) -> None:
+    """Clean demos of random models of 10 to 40 actions (drawn like
+    bench_robust.py's clean sets, seed 7): nothing is named floating."""
+    rng = random.Random(7000 + k)
+    for _ in range(8):
+        n = rng.randint(10, 40)
+        m = parse(ref_text(random_model(rng, n)))
+        demos = [list(m.sample(rng)) for _ in range(k)]
+        assert learn(demos, floating="auto").floating == ()
+
+
 def test_scope_is_the_smallest_group_that_always_contains_the_floater() -> None:
     demos = ["a x b c d e f".split(), "b x a c d f e".split(), "a x b c d e f".split()]
     model = learn_robust(demos, floating=["x"])

@@ -42,10 +42,20 @@ answer instead: ``R > 0`` needs a common interval among the other ``m = k -
     P(R > 0) <= sum_{s=2}^{m-1} (m - s + 1) * ((m - s + 1) / C(m, s)) ** (K - 1)
 
 divided by the probability ``>= 1 - (the same bound for k)`` that the whole
-group is prime, times the number of leaf members.  ``f`` is floating when
-its p-value is below ``alpha``; the most restoring significant candidate is
-taken first, then the search starts again without it.  ``K`` counts
-distinct sequences, so repeated demos add no evidence.
+group is prime, times the number of leaf members.  ``K`` counts distinct
+sequences, so repeated demos add no evidence.
+
+Likelihood.  The chance level alone lets ordinary members of large u-groups
+through, so ``templan.robust._learn`` also weighs the whole model: under the
+plain model ``P`` each of ``K`` distinct demos of ``n`` actions has
+probability ``1 / count(P)``, with ``f`` floating ``1 / (count(C) * n)``
+(``C`` the model without ``f``, and ``n`` places for ``f``), and
+``count(P) / count(C) = k * 2 ** R(f)``, so the log-likelihood ratio is
+``K * (R(f) + log2(k / n))`` bits.  ``f`` is floating when it restores at
+least ``min_bits``, that ratio reaches ``log2(4 / alpha)``, its p-value is
+below ``2.5 * alpha`` and its placement is not bound to one side of some
+action; the most restoring such candidate is taken first, then the search
+starts again without it.
 """
 
 from __future__ import annotations

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from .._tree import LEAF, Tree, U
 from ..errors import DemoError, UnknownActionError
-from ._detect import candidates, p_value
+from ._detect import Candidate, candidates, p_value
 from ._diagnose import DemoVerdict, diagnose_demos, materialize
 from ._free import RobustTEM, _Free, group_text, short
 
@@ -16,6 +17,10 @@ if TYPE_CHECKING:  # pragma: no cover
     pass
 
 __all__ = ["learn_robust", "RobustReport", "FloatingReport", "report_text", "report_dict"]
+
+#: The chance level of the restored structure a floating action needs, as a
+#: multiple of ``alpha`` (its likelihood ratio must also reach ``4 / alpha``).
+CHANCE_FACTOR = 2.5
 
 
 @dataclass(frozen=True)
@@ -40,6 +45,10 @@ class FloatingReport:
     breaks : tuple of str
         Groups of the core that the action lands inside in some demos but
         not in others, largest first.
+    evidence : float or None
+        How much likelier the demos are with the action floating than under
+        the plain model, in bits (``log2`` of the likelihood ratio); None if
+        given.
     """
 
     action: str
@@ -49,6 +58,7 @@ class FloatingReport:
     p_value: float | None = None
     group_size: int | None = None
     breaks: tuple[str, ...] = ()
+    evidence: float | None = None
 
     def __str__(self) -> str:
         text = f"{self.action!r} {self.scope}"
@@ -59,6 +69,8 @@ class FloatingReport:
                 f": restores {self.bits:.1f} bits in a group of {self.group_size}"
                 f" (chance p {_p(self.p_value)})"
             )
+            if self.evidence is not None:
+                text += f", demos {self.evidence:.1f} bits likelier floating"
         if self.breaks:
             shown = ", ".join(self.breaks[:4])
             if len(self.breaks) > 4:
@@ -76,6 +88,7 @@ class FloatingReport:
             "p_value": self.p_value,
             "group_size": self.group_size,
             "breaks": list(self.breaks),
+            "evidence": None if self.evidence is None else round(self.evidence, 3),
         }
 
 
@@ -168,6 +181,7 @@ class _Evidence:
     bits: float
     p_value: float
     group_size: int
+    evidence: float
 
 
 def _orders(tree: Tree, demos: Sequence[Sequence[str]]) -> list[list[int]]:
@@ -181,6 +195,40 @@ def _orders(tree: Tree, demos: Sequence[Sequence[str]]) -> list[list[int]]:
         seen.add(key)
         out.append([index[a] for a in d])
     return out
+
+
+def _evidence(bits: float, k: int, k_demos: int, n: int) -> float:
+    """How much likelier the demos are with the action floating, in bits.
+
+    The action is a leaf of a u-group of ``k`` children whose removal
+    restores `bits`, in ``k_demos`` distinct demos of ``n`` actions.  Under
+    the plain model ``P`` every demo has probability ``1 / count(P)`` (the
+    size principle); with the action floating, ``1 / (count(C) * n)``: a
+    plan of the core ``C`` (the model of the demos without it) times one of
+    its ``n`` places, anywhere.  Since ``count(P) / count(C) = k * 2 **
+    bits``, the log-likelihood ratio is ``k_demos * (bits + log2(k / n))``.
+    O(1).
+    """
+    return k_demos * (bits + math.log2(k) - math.log2(n))
+
+
+def _is_floating(
+    c: Candidate, n: int, k_demos: int, alpha: float, min_bits: float
+) -> tuple[bool, float, float]:
+    """Does candidate `c` pass the tests of structure?  ``(passes, p, evidence)``.
+
+    It must restore `min_bits`, make the demos at least ``4 / alpha`` times
+    likelier (:func:`_evidence`), and restore more than an ordinary member
+    of its u-group does by chance, at level ``CHANCE_FACTOR * alpha``.
+    """
+    if c.bits < min_bits or c.bits <= 1e-9:
+        return False, 1.0, 0.0
+    evidence = _evidence(c.bits, c.k, k_demos, n)
+    if evidence < math.log2(4.0 / alpha):
+        return False, 1.0, evidence
+    level = CHANCE_FACTOR * alpha
+    p = p_value(c.bits, c.k, c.k_demos, level, c.parent, c.k_local, c.leaves)
+    return p < level, p, evidence
 
 
 def _significant(
@@ -204,8 +252,8 @@ def _significant(
             continue
         if c.bits < min_bits or c.bits <= 1e-9:
             break
-        p = p_value(c.bits, c.k, c.k_demos, alpha, c.parent, c.k_local, c.leaves)
-        if p < alpha:
+        ok, p, _ = _is_floating(c, tree.n, len(set(map(tuple, demos))), alpha, min_bits)
+        if ok:
             out.append((c.bits, c.action, c.k, p))
             break
     return out
@@ -228,7 +276,7 @@ def find_floating(
     alpha: float,
     max_floating: int | None = None,
     jackknife: bool = False,
-    min_bits: float = 3.0,
+    min_bits: float = 2.0,
 ) -> list[_Evidence]:
     """Greedy search for floating actions (see :mod:`templan.robust._detect`)."""
     from ..learn import learn
@@ -247,14 +295,14 @@ def find_floating(
         for c in sorted(cands, key=lambda c: (-c.bits, index[c.action])):
             if c.bits < min_bits or c.bits <= 1e-9:
                 break
-            p = p_value(c.bits, c.k, c.k_demos, alpha, c.parent, c.k_local, c.leaves)
-            if p >= alpha:
+            ok, p, evidence = _is_floating(c, tree.n, len(set(current)), alpha, min_bits)
+            if not ok:
                 continue
             if jackknife and not _survives(current, c.action, alpha, min_bits):
                 continue
             if placement_chance(current, c.action) < alpha:
                 continue  # always in the same part of its scope: bound to it, not floating
-            best = _Evidence(c.action, c.bits, p, c.k)
+            best = _Evidence(c.action, c.bits, p, c.k, evidence)
             break
         if best is None:
             break
@@ -420,7 +468,7 @@ def learn_robust(
     floating: str | Iterable[str] | None = "auto",
     outliers: int = 0,
     alpha: float = 0.01,
-    min_bits: float = 3.0,
+    min_bits: float = 2.0,
     scope: str = "group",
     max_floating: int | None = None,
 ) -> RobustTEM:
@@ -440,10 +488,12 @@ def learn_robust(
     floating : "auto", list of str, or None
         ``"auto"`` finds floating actions: an action is floating when taking
         it out restores at least `min_bits` of structure, more than chance
-        would at level `alpha` if it were an ordinary member of its group,
-        and it does not keep to one side of another action of its scope in
-        every demo more than a randomly placed action would at that level
-        (see ``docs/robust.md``).
+        would at level ``2.5 * alpha`` if it were an ordinary member of its
+        group, the demos are at least ``4 / alpha`` times likelier with it
+        floating than under the plain model (the size principle, over the
+        whole model), and it does not keep to one side of another action of
+        its scope in every demo more than a randomly placed action would at
+        level `alpha` (see ``docs/robust.md``).
         A list names them; None means none.
     outliers : int
         Set aside at most this many demos as likely mistakes.  With
@@ -454,8 +504,8 @@ def learn_robust(
         Chance level for "auto" (default 0.01).
     min_bits : float
         For "auto", the least structure a floating action's removal must
-        restore, in bits (3: its group's arrangements divided by 8 at
-        least), whatever the chance level.
+        restore, in bits (2: its group's arrangements divided by 4 at
+        least), whatever the chance level and the likelihood.
     scope : "group" or "anywhere"
         Where a floating action may go: strictly inside the smallest group
         of the core that contains it in every demo (the default, the most
@@ -484,7 +534,8 @@ def learn_robust(
     Notes
     -----
     "auto" is greedy: the significant candidate that restores most is taken,
-    then the search starts again without it.  Each round costs O(K n) plus
+    then the search starts again without it.  The likelihood ratio costs
+    O(1) per candidate (it follows from the restored structure).  Each round costs O(K n) plus
     small models of the u-groups' children; the chance level of a candidate
     in a u-group of k children comes from a bound or a fixed-seed
     simulation of about ``2 / alpha`` draws, cached per (k, K).  Results are
@@ -576,6 +627,7 @@ def learn_robust(
                 evidence[a].p_value if a in evidence else None,
                 evidence[a].group_size if a in evidence else None,
                 tuple(short(tree, v) for v in breaks),
+                evidence[a].evidence if a in evidence else None,
             )
         )
     _merge_overlaps(free)
@@ -583,7 +635,9 @@ def learn_robust(
     for f, r in zip(free, reports):
         text = "anywhere" if f.lo is None else "inside " + group_text(tree, f.lo, f.hi)  # type: ignore[arg-type]
         final.append(
-            FloatingReport(r.action, text, r.given, r.bits, r.p_value, r.group_size, r.breaks)
+            FloatingReport(
+                r.action, text, r.given, r.bits, r.p_value, r.group_size, r.breaks, r.evidence
+            )
         )
     report = RobustReport(tuple(final), set_aside, tuple(kept), len(items), alpha)
     return RobustTEM._from_free(core, free, report)
