@@ -672,21 +672,77 @@ def test_diagnose_names_the_swapped_demo_in_ten(tester_demos: list[list[str]]) -
 
 
 def test_diagnose_gives_groups_fix_and_model() -> None:
-    good = [list("abcdefgh"), list("badcfehg"), list("cdabghef"), list("abcdghef")]
+    good = [
+        list("abcdefgh"),
+        list("badcfehg"),
+        list("cdabghef"),
+        list("abcdghef"),
+        list("dcbahgfe"),
+    ]
     result = diagnose_demos([*good, list("abfdecgh")])
     (s,) = result.suspects
-    assert s.demo == 4 and s.suspect and s.fix == "swap 'f' (position 2) and 'c' (position 5)"
-    assert s.bits > 5 and s.bits_after == 0 and s.chance is not None and s.chance < 0.05
-    assert result.model == learn(good) and result.kept == (0, 1, 2, 3)
+    assert s.demo == 5 and s.suspect and s.fix == "swap 'f' (position 2) and 'c' (position 5)"
+    assert s.bits > 5 and s.bits_after == 0 and s.chance is not None and s.chance < 0.01
+    assert result.model == learn(good) and result.kept == (0, 1, 2, 3, 4)
     assert result.full_model == learn([*good, list("abfdecgh")])
-    assert [v.suspect for v in result.verdicts] == [False] * 4 + [True]
+    assert [v.suspect for v in result.verdicts] == [False] * 5 + [True]
     assert "fix: swap" in str(result) and json.dumps(result.to_dict())
 
 
-def test_neighbours_trading_places_is_not_a_slip() -> None:
-    """Two neighbours swapped is how clean demos vary: one such demo is not set aside."""
+def test_a_neighbour_trade_among_few_demos_is_not_a_slip() -> None:
+    """Two neighbours traded in one of four or five demos: too little evidence."""
     good = [list("abcdefgh"), list("badcfehg"), list("cdabghef"), list("abcdghef")]
     assert diagnose_demos([*good, list("abcedfgh")]).suspects == ()
+    assert diagnose_demos([*good[:3], list("abcedfgh")]).suspects == ()
+
+
+def test_a_neighbour_slip_among_ten_is_set_aside() -> None:
+    """A demo that trades two neighbours across a group boundary, among ten clean
+    demos: the evidence grows with K (each demo pays for the wider model), so it
+    is set aside with the fix; among four it is not; clean sets of the same
+    model with many neighbour pairs never lose a demo."""
+    m = parse("<{a b} {c d} {e f} {g h} {i j} {k l}>")
+    rng = random.Random(3)
+    found = {}
+    for k in (4, 10):
+        demos = [list(m.sample(rng)) for _ in range(k)]
+        bad = list(m.sample(rng))
+        i = min(bad.index("c"), bad.index("d"))
+        bad[i - 1], bad[i] = bad[i], bad[i - 1]  # b (or a) and c (or d) trade places
+        assert not m.accepts(bad)
+        result = diagnose_demos([*demos[:2], bad, *demos[2:]], max_outliers=1)
+        found[k] = [(s.demo, s.bits_after) for s in result.suspects]
+        if found[k]:
+            assert result.model == learn(demos)
+            assert abs(int(result.suspects[0].fix.split("position ")[1][0]) - i) <= 1
+    assert found == {4: [], 10: [(2, 0.0)]}
+    for _ in range(30):
+        clean = [list(m.sample(rng)) for _ in range(rng.randint(3, 11))]
+        assert diagnose_demos(clean, max_outliers=1).suspects == ()
+
+
+def test_slip_evidence_grows_with_the_demos() -> None:
+    """(K - 1) (bits - after) - log2(number of edits), the edits of a plan of 6
+    actions counted by brute force."""
+    from itertools import combinations
+
+    from templan.robust._diagnose import slip_evidence
+
+    plan = list("abcdef")
+    seen = set()
+    for i, j in combinations(range(6), 2):
+        d = plan[:]
+        d[i], d[j] = d[j], d[i]
+        seen.add(tuple(d))
+    for i in range(6):
+        for j in range(6):
+            d = plan[:]
+            d.insert(j, d.pop(i))
+            seen.add(tuple(d))
+    seen.discard(tuple(plan))
+    assert slip_evidence(3, 6, 0.0, 0.0) == pytest.approx(-math.log2(len(seen)))
+    assert slip_evidence(3, 6, 2.0, 0.5) == pytest.approx(3.0 - math.log2(len(seen)))
+    assert slip_evidence(10, 6, 1.0, 0.0) - slip_evidence(5, 6, 1.0, 0.0) == pytest.approx(5.0)
 
 
 def test_gap_chance_equals_drawing_demos_from_the_model() -> None:

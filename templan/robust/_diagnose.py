@@ -35,17 +35,24 @@ its gap is large too.  So the demo with the largest widening is a
   others' model by at least ``min_bits``, and by at least half as much as a
   uniformly random permutation does (a demo chosen to teach keeps most of
   the task's groups, a random one almost none);
-* a slip: one edit (swap two actions at least two places apart, or move
-  one at least two places) removes at least 2 bits of its widening and 80%
-  of it, and its gap has a chance below 0.05; or it leaves no more than the
-  widest of the others' widenings, and the gap has a chance below ``alpha``.  Two neighbours
-  trading places is how clean demos of a real task vary, so such an edit
-  alone does not make a demo a suspect.
+* a slip: its gap has a chance below ``alpha``, and one edit (a swap of two
+  actions, or a move of one) explains it.  Every demo pays ``log2 count``
+  bits for its plan, so replacing the demo by its best edit saves the
+  ``K - 1`` other demos ``bits - after`` bits each (``after`` the widening
+  the edit leaves), against ``log2 E`` bits to name one of the ``E``
+  possible edits: :func:`slip_evidence`.  The demo is a slip when that
+  evidence is at least ``log2(K / alpha)`` bits (any of the K demos could
+  have been the one), or when the edit removes at least 2 bits and 80% of
+  its widening, or all but the widest of the others'.  The evidence grows
+  with K: two neighbours traded across a group boundary in one of five
+  demos is how clean demos of a task vary, in one of eleven it is a slip
+  (a trade that widens the model by less than ``min_bits``, such as one
+  pair reversed, is never a suspect).
 
 All ``K`` leave-one-out models cost O(K n) together: the generators of
 demos ``0..k-1`` and ``k+1..K-1`` are combined from prefix and suffix
-tables.  The suggested fix (swap two actions, or move one) is searched for
-the suspect only.
+tables.  The best edit (swap two actions, or move one) is searched for
+the demos whose gap has a chance below ``alpha`` only.
 """
 
 from __future__ import annotations
@@ -502,15 +509,46 @@ def _fix_text(tree: Tree, pos: Sequence[int], move: tuple[str, int, int]) -> str
 #: A demo far from the others looks like a random order when it widens their
 #: model at least this share as much as a random permutation would.
 _RANDOM_LIKE = 0.5
-#: A demo one edit away from fitting: the edit must remove at least this share
-#: of its widening, and at least `_EDIT_BITS` bits ...
+#: A demo one edit away from fitting: the edit removes at least this share of
+#: its widening, and at least `_EDIT_BITS` bits (or leaves no more than the
+#: widest of the others) ...
 _EDIT_SHARE = 0.8
 _EDIT_BITS = 2.0
-#: ... the edit must span at least `_EDIT_REACH` positions (two neighbours
-#: trading places is how clean demos of a task vary, not a slip) ...
-_EDIT_REACH = 2
-#: ... and its gap to the others must have a chance below this.
-_EDIT_CHANCE = 0.05
+
+
+def _edits(n: int) -> int:
+    """The number of distinct single edits of a plan of `n` actions.
+
+    Swaps of two positions, ``n (n - 1) / 2``, plus moves of one action to
+    another place, ``n (n - 1)``, less the ``2 (n - 1)`` moves to a
+    neighbouring place, which are swaps of neighbours.
+    """
+    return n * (n - 1) // 2 + (n - 1) * (n - 2)
+
+
+def slip_evidence(k_demos: int, n: int, bits: float, after: float) -> float:
+    """Bits of evidence that a demo is one edit of a plan rather than a plan.
+
+    ``(K - 1) (bits - after) - log2 E``.  Every demo pays ``log2 count``
+    bits for its plan of the model it was drawn from.  If the demo is a
+    plan, the model is the one of all `k_demos` demos; if it is a slip (one
+    of E possible edits, :func:`_edits`, of a plan), the model is the one
+    learned with the demo replaced by its best edit, ``bits - after`` bits
+    narrower (`bits` the demo's widening, `after` what its edit leaves).  So
+    the other K - 1 demos each save ``bits - after`` bits, and naming the
+    edit costs ``log2 E`` (the demo's own saving is not counted: its edit
+    was chosen to fit).  The evidence grows with K: with ten other demos in
+    one order, a demo that reverses two of them is 1 in 2^10 as a plan and
+    1 in E as a slip.  O(1).
+
+    Examples
+    --------
+    >>> round(slip_evidence(11, 20, 2.0, 0.0), 2)
+    10.94
+    >>> slip_evidence(5, 20, 2.0, 0.0) < slip_evidence(11, 20, 2.0, 0.0)
+    True
+    """
+    return (k_demos - 1) * (bits - after) - math.log2(_edits(n))
 
 
 def _random_widening(tree: Tree, draws: int = 4) -> float:
@@ -571,26 +609,23 @@ def _verdicts(
             others = min(others, max(w for _, _, w in _widenings(rest, sub_bits)))
         gaps.append((widening[k] - others, k, others))
     gaps.sort(key=lambda g: (-g[0], g[1]))
-    level = max(alpha, _EDIT_CHANCE)
     found: dict[int, tuple[float, str, float]] = {}
     for gap, k, second in gaps:
         if gap <= 1e-9:
             break
-        chance = gap_chance(model._require(), k_demos, gap, level)
-        if chance >= level:
+        chance = gap_chance(model._require(), k_demos, gap, alpha)
+        if chance >= alpha:
             break  # the next gaps are no larger
         tree, pos, bits = loo[k]
         after, move = _repair(tree, pos, bits)
+        random_like = bits >= _RANDOM_LIKE * _random_widening(tree)
         gain = bits - after
-        random_like = chance < alpha and bits >= _RANDOM_LIKE * _random_widening(tree)
-        # one edit removes most of its widening, or leaves no more than the
-        # others' largest: it no longer stands out
-        one_edit = (
-            move is not None
-            and abs(move[2] - move[1]) >= _EDIT_REACH
-            and gain >= _EDIT_BITS
-            and chance < _EDIT_CHANCE
-            and (gain >= _EDIT_SHARE * bits or (after <= second + 1e-9 and chance < alpha))
+        # one edit explains it: the slip is likelier than a clean plan by more
+        # than K / alpha (K demos could be the one), or the edit removes most
+        # of its widening, or all but what the others' widest shows
+        one_edit = move is not None and (
+            slip_evidence(k_demos, tree.n, bits, after) >= math.log2(k_demos / alpha)
+            or (gain >= _EDIT_BITS and (gain >= _EDIT_SHARE * bits or after <= second + 1e-9))
         )
         if random_like or one_edit:
             fix = "" if move is None else _fix_text(tree, pos, move)
@@ -635,13 +670,14 @@ def diagnose_demos(
     larger than clean demos drawn from the model would show by chance, and
     it looks like a mistake: either like a random order (it widens the
     others' model by at least `min_bits`, at least half as much as a random
-    permutation would, and the gap has a chance below `alpha`), or like a
-    slip (one edit, a swap of two actions or a move of one, reaching at
-    least two places, removes at least 2 bits and 80% of its widening with
-    a chance of the gap below 0.05, or all but the others' widest with a
-    chance below `alpha`); see ``docs/robust.md``.  It is set aside, the others
-    are judged again without it, and so on, up to `max_outliers` demos.
-    For each suspect the verdict gives that edit as the suggested fix.
+    permutation would), or like a slip (one edit, a swap of two actions or
+    a move of one, explains it: :func:`slip_evidence` of at least
+    ``log2(K / alpha)`` bits, or the edit removes at least 2 bits and 80% of
+    its widening, or all but the others' widest), the chance of its gap
+    being below `alpha` in both cases; see ``docs/robust.md``.  It is set
+    aside, the others are judged again without it, and so on, up to
+    `max_outliers` demos.  For each suspect the verdict gives that edit as
+    the suggested fix.
 
     Parameters
     ----------
@@ -690,11 +726,12 @@ def diagnose_demos(
     Examples
     --------
     >>> from templan.robust import diagnose_demos
-    >>> good = [list("abcdefgh"), list("badcfehg"), list("cdabghef"), list("abcdghef")]
+    >>> good = [list("abcdefgh"), list("badcfehg"), list("cdabghef"), list("abcdghef"),
+    ...         list("dcbahgfe")]
     >>> bad = list("abfdecgh")            # c and f swapped by mistake
     >>> result = diagnose_demos(good + [bad])
     >>> [s.demo for s in result.suspects]
-    [4]
+    [5]
     >>> print(result.suspects[0].fix)
     swap 'f' (position 2) and 'c' (position 5)
     >>> result.suspects[0].broken[-2:]
