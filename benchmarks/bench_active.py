@@ -33,6 +33,10 @@ Sections (each prints its figures and writes ``benchmarks/results/active_*.csv``
     proposed plan keeps the preconditions and the session ends with the
     target's valid plans; questions with and without the domain.  Also the
     share of ``suggest_demos`` plans that are valid (deprecated).
+(ceiling) ``ceiling``: knowing the target, the best fixed number of demos.
+(breakdown) ``breakdown``: where the cost goes (first demo, demos asked
+    for, the "no" answers every session needs, other "no" answers, "yes"
+    answers, final checks), as shares of the passive cost.
 
 Run ``python benchmarks/bench_active.py`` (a few minutes on 2 shared
 cores); ``--sections tester,wrong`` runs some of them.  The targets are
@@ -535,12 +539,88 @@ def section_ceiling(args: argparse.Namespace) -> None:
     )
 
 
+def section_breakdown(args: argparse.Namespace) -> None:
+    """Where the cost goes: each demo and answer of a session, by what it taught.
+
+    Every item of a session (``ask_for_demos=True``, from one demo of the
+    person) is put in one class: the first demo; the demos the session asked
+    for; a *floor* "no" (its plan lies in a minimal generalisation of the
+    target, one of the ``confirmation_questions(target)`` answers no session
+    can do without); another "no" (a generalisation of the current model
+    that the task does not have, and that is not one of the target's own);
+    a "yes"; a final check (``confirm`` / ``recheck``).  Printed as shares
+    of the passive cost of the same target, averaged over the targets.
+    """
+    from templan.active import _iter_covers
+
+    classes = ("first demo", "more demos", "floor no", "other no", "yes", "checks")
+    print(
+        f"(breakdown) cost by class, as a share of the passive cost; {args.breakdown} random"
+        f" targets per size ({args.sizes}) and {min(args.tester_runs, 8)} TESTER sessions"
+    )
+    cases: list[tuple[str, TEM, float, random.Random]] = []
+    for size in [int(x) for x in args.sizes.split(",")]:
+        for t in range(args.breakdown):
+            rng = random.Random(args.seed * 7919 + size * 101 + t)
+            target = random_tem(size, rng=rng)
+            passive = statistics.mean(passive_demos(target, rng) for _ in range(args.passive_runs))
+            cases.append((f"random {size}", target, passive * size, rng))
+    demos = [line.split() for line in TESTER.read_text().splitlines() if line.strip()]
+    tester = learn(demos)
+    for run in range(min(args.tester_runs, 8)):
+        cases.append(("TESTER", tester, 13.10 * 125, random.Random(args.seed * 1000 + run)))
+    rows = []
+    shares: dict[str, dict[str, list[float]]] = {}
+    for name, target, passive_cost, rng in cases:
+        covers = set()
+        for plan in _iter_covers(target):
+            above = target.copy()
+            above.add(list(plan))
+            covers.add(str(above))
+        person = Person(target, rng)
+        n = len(target.actions)
+        count = dict.fromkeys(classes, 0)
+        session = TeachingSession(person.demo(), ask_for_demos=True)
+        count["first demo"] = n
+        while (item := session.propose()) is not None:
+            if isinstance(item, DemoRequest):
+                session.add_demo(person.demo())
+                count["more demos"] += n
+                continue
+            valid = person.judge(item.number, item.plan)
+            if item.kind in ("confirm", "recheck"):
+                count["checks"] += 1
+            elif valid:
+                count["yes"] += 1
+            else:
+                above = target.copy()
+                above.add(list(item.plan))
+                count["floor no" if str(above) in covers else "other no"] += 1
+            session.answer(valid)
+        assert sum(count.values()) == session.cost and session.model == target
+        group = shares.setdefault(name.split()[0], {c: [] for c in (*classes, "all")})
+        for c in classes:
+            group[c].append(count[c] / passive_cost)
+        group["all"].append(session.cost / passive_cost)
+        rows.append([name, n, round(passive_cost, 1), *(count[c] for c in classes), session.cost])
+    for group_name, group in shares.items():
+        cells = "  ".join(f"{c} {statistics.mean(group[c]):.3f}" for c in (*classes, "all"))
+        median = statistics.median(group["all"])
+        print(f"  {group_name:7} mean share: {cells}; median all {median:.2f}")
+    write_csv(
+        "active_breakdown",
+        ["target", "n", "passive_cost", *(c.replace(" ", "_") for c in classes), "cost"],
+        rows,
+    )
+
+
 SECTIONS: dict[str, Callable[[argparse.Namespace], Any]] = {
     "tester": section_tester,
     "random": section_random,
     "wrong": section_wrong,
     "domain": section_domain,
     "ceiling": section_ceiling,
+    "breakdown": section_breakdown,
 }
 
 
@@ -549,7 +629,7 @@ def main() -> None:
     parser.add_argument(
         "--sections",
         default="tester,random,wrong,domain",
-        help="which sections to run (or ceiling)",
+        help="which sections to run (or ceiling, breakdown)",
     )
     parser.add_argument("--seed", type=int, default=19, help="seed of the targets and people")
     parser.add_argument("--tester-runs", type=int, default=20, help="TESTER sessions")
@@ -562,6 +642,7 @@ def main() -> None:
     parser.add_argument("--domains", type=int, default=4, help="random domains")
     parser.add_argument("--ceiling", type=int, default=12, help="random targets of the ceiling")
     parser.add_argument("--ceiling-size", type=int, default=60, help="their size")
+    parser.add_argument("--breakdown", type=int, default=10, help="breakdown targets per size")
     args = parser.parse_args()
     print(machine())
     for name in args.sections.split(","):
