@@ -15,7 +15,8 @@ next actions), half and half.  Every trial is seeded.
 * outliers: K clean demos (5..10) plus one mistaken demo at a random place:
   a random permutation of the actions, or a clean plan with two actions
   swapped (resampled until the target rejects it); found = ``learn(demos,
-  outliers=1)`` sets aside exactly that demo.
+  outliers=1)`` sets aside exactly that demo.  Missed swaps are counted by
+  the mistake's widening of the others' model (``robust_outlier_misses.csv``).
 * floaters: K clean demos (3..10), one action of the model (drawn at
   random) moved to a uniformly random place of every demo; found =
   ``learn(demos, floating="auto").floating`` is exactly that action.
@@ -126,11 +127,42 @@ def inject(demos: list[list[str]], names: list[str], rng: random.Random) -> list
 
 
 # -- experiments -------------------------------------------------------------------------
-def outliers(trials: int, seed: int) -> list[tuple[object, ...]]:
-    """Per K: (K, kind, trials, found, a clean demo set aside)."""
+#: Why a mistaken demo was not set aside, from its verdict among the others.
+MISS_REASONS = ("at most 1 bit", "under 2 bits", "not the widest", "the widest, not set aside")
+
+
+def miss_reason(data: list[tuple[str, ...]], at: int) -> str:
+    """Why `learn(data, outliers=1)` kept the mistaken demo `data[at]`.
+
+    Its widening (``log2`` of how much it multiplies the others' plans): at
+    most 1 bit, under ``min_bits`` (2), no more than some clean demo's, or
+    the widest but not enough evidence (its gap's chance, or no edit that
+    explains it).
+    """
+    verdicts = diagnose_demos(data, max_outliers=1).verdicts
+    bits = verdicts[at].bits
+    if bits <= 1 + 1e-9:
+        return MISS_REASONS[0]
+    if bits < 2:
+        return MISS_REASONS[1]
+    if any(v.bits >= bits - 1e-9 for v in verdicts if v.demo != at):
+        return MISS_REASONS[2]
+    return MISS_REASONS[3]
+
+
+def outliers(
+    trials: int, seed: int, misses: dict[int, dict[str, int]] | None = None
+) -> list[tuple[object, ...]]:
+    """Per K: (K, kind, trials, found, a clean demo set aside).
+
+    With `misses`, also counts per K why missed swaps were missed
+    (:func:`miss_reason`).
+    """
     rows = []
     for k in range(5, 11):
         counts = {"permutation": [0, 0], "swap": [0, 0]}
+        if misses is not None:
+            misses[k] = dict.fromkeys(MISS_REASONS, 0)
         for t in range(trials):
             rng = random.Random(seed * 1_000_003 + 1000 * k + t)
             target = random_target(rng)
@@ -145,6 +177,8 @@ def outliers(trials: int, seed: int) -> list[tuple[object, ...]]:
                 got = {v.demo for v in learn(data, outliers=1).report.outliers}
                 counts[kind][0] += got == {at}
                 counts[kind][1] += bool(got - {at})
+                if misses is not None and kind == "swap" and at not in got:
+                    misses[k][miss_reason(data, at)] += 1
         for kind, (found, wrong) in counts.items():
             rows.append((k, kind, trials, found, wrong))
     return rows
@@ -259,6 +293,21 @@ def timings(quick: bool) -> list[tuple[str, int, float, float, float]]:
     ten[4] = list(swap_outlier(tuple(ten[4]), target, rng))
     diagnose_demos(ten)
     rows.append(("diagnose_demos, 10 TESTER demos", 125, *time_call(lambda: diagnose_demos(ten))))
+    sets = []  # random models, 5-10 clean demos, every other set with a swapped demo
+    for t in range(20 if quick else 60):
+        r = random.Random(777 + t)
+        target = random_target(r)
+        k = r.randint(5, 10)
+        data = clean_demos(target, k, r)
+        if t % 2:
+            data.insert(r.randrange(k + 1), swap_outlier(clean_demos(target, 1, r)[0], target, r))
+        sets.append(data)
+
+    def all_sets() -> None:
+        for data in sets:
+            learn(data, outliers=1)
+
+    rows.append((f"learn, outliers=1: {len(sets)} random sets", 0, *time_call(all_sets, repeat=3)))
     sizes = [100, 1000, 5000] if not quick else [100, 1000]
     for n in sizes:
         m = random_tem(n, rng=random.Random(n))
@@ -398,7 +447,8 @@ def main() -> None:
         trials = 20 if quick else 100
         print(f"\noutliers: K clean demos + 1 mistaken, learn(outliers=1); {trials} sets per row")
         print(f"{'K':>3} {'mistake':<12} {'found':>6} {'%':>6} {'clean set aside':>16}")
-        rows = outliers(trials, seed=base + 1)
+        misses: dict[int, dict[str, int]] = {}
+        rows = outliers(trials, seed=base + 1, misses=misses)
         for k, kind, n, found, wrong in rows:
             print(f"{k:>3} {kind:<12} {found:>6} {100 * found / n:>6.1f} {wrong:>16}")
         for kind in ("permutation", "swap"):
@@ -406,6 +456,13 @@ def main() -> None:
             total = sum(r[2] for r in rows if r[1] == kind)  # type: ignore[misc]
             print(f"    {kind}: {found} / {total} = {100 * found / total:.1f}% with K = 5..10")
         write_csv("robust_outliers", ["clean_demos", "mistake", "sets", "found", "wrong"], rows)
+        print("\nswaps missed, by the mistake's widening of the others' model")
+        print(f"{'K':>3} " + " ".join(f"{r:>26}" for r in MISS_REASONS))
+        why = []
+        for k, counts_k in misses.items():
+            print(f"{k:>3} " + " ".join(f"{counts_k[r]:>26}" for r in MISS_REASONS))
+            why.append((k, *(counts_k[r] for r in MISS_REASONS)))
+        write_csv("robust_outlier_misses", ["clean_demos", *MISS_REASONS], why)
 
     if want("floaters"):
         trials = 30 if quick else 150

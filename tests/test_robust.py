@@ -690,10 +690,14 @@ def test_diagnose_gives_groups_fix_and_model() -> None:
 
 
 def test_a_neighbour_trade_among_few_demos_is_not_a_slip() -> None:
-    """Two neighbours traded in one of four or five demos: too little evidence."""
+    """Two neighbours traded in one of four demos: too little evidence; in one of
+    five, where it widens the others' model 45-fold, it is a slip."""
     good = [list("abcdefgh"), list("badcfehg"), list("cdabghef"), list("abcdghef")]
-    assert diagnose_demos([*good, list("abcedfgh")]).suspects == ()
-    assert diagnose_demos([*good[:3], list("abcedfgh")]).suspects == ()
+    bad = list("abcedfgh")
+    assert diagnose_demos([*good[:3], bad]).suspects == ()
+    (s,) = diagnose_demos([*good, bad]).suspects
+    assert s.demo == 4 and s.fix == "swap 'e' (position 3) and 'd' (position 4)"
+    assert s.chance is not None and 0.01 < s.chance < 0.05  # made up for by the evidence
 
 
 def test_a_neighbour_slip_among_ten_is_set_aside() -> None:

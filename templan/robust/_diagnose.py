@@ -35,19 +35,23 @@ its gap is large too.  So the demo with the largest widening is a
   others' model by at least ``min_bits``, and by at least half as much as a
   uniformly random permutation does (a demo chosen to teach keeps most of
   the task's groups, a random one almost none);
-* a slip: its gap has a chance below ``alpha``, and one edit (a swap of two
-  actions, or a move of one) explains it.  Every demo pays ``log2 count``
-  bits for its plan, so replacing the demo by its best edit saves the
-  ``K - 1`` other demos ``bits - after`` bits each (``after`` the widening
-  the edit leaves), against ``log2 E`` bits to name one of the ``E``
-  possible edits: :func:`slip_evidence`.  The demo is a slip when that
-  evidence is at least ``log2(K / alpha)`` bits (any of the K demos could
-  have been the one), or when the edit removes at least 2 bits and 80% of
-  its widening, or all but the widest of the others'.  The evidence grows
-  with K: two neighbours traded across a group boundary in one of five
-  demos is how clean demos of a task vary, in one of eleven it is a slip
-  (a trade that widens the model by less than ``min_bits``, such as one
-  pair reversed, is never a suspect).
+* a slip: one edit (a swap of two actions, or a move of one) explains it.
+  Every demo pays ``log2 count`` bits for its plan, so replacing the demo
+  by its best edit saves the ``K - 1`` other demos ``bits - after`` bits
+  each (``after`` the widening the edit leaves), against ``log2 E`` bits to
+  name one of the ``E`` possible edits: :func:`slip_evidence`.  The demo is
+  a slip when that evidence is at least ``log2(K / alpha)`` bits (any of
+  the K demos could have been the one) and the demo stands out: its gap has
+  a chance below ``alpha``, or the evidence makes up for a larger chance,
+  ``log2(1 / chance) + evidence - log2 K >= 2 log2(1 / alpha)`` (were the
+  chance uniform and ``2^evidence / K`` a likelihood ratio, clean demos
+  would pass with probability at most ``alpha^2 (1 + ln(1 / alpha))``).
+  With a chance below ``alpha``, an edit that removes at least 2 bits and
+  80% of the widening, or all but the widest of the others', also makes a
+  slip.  The evidence grows with K: two neighbours traded across a group
+  boundary in one of four demos is how clean demos of a task vary, in one
+  of eleven it is a slip (a trade that widens the model by less than
+  ``min_bits``, such as one pair reversed, is never a suspect).
 
 All ``K`` leave-one-out models cost O(K n) together: the generators of
 demos ``0..k-1`` and ``k+1..K-1`` are combined from prefix and suffix
@@ -610,23 +614,34 @@ def _verdicts(
         gaps.append((widening[k] - others, k, others))
     gaps.sort(key=lambda g: (-g[0], g[1]))
     found: dict[int, tuple[float, str, float]] = {}
+    floor = math.log2(k_demos / alpha)  # slip evidence needed: K demos could be the one
+    both = 2 * math.log2(1 / alpha)  # the gap's and the slip's evidence together
     for gap, k, second in gaps:
         if gap <= 1e-9:
             break
-        chance = gap_chance(model._require(), k_demos, gap, alpha)
-        if chance >= alpha:
-            break  # the next gaps are no larger
         tree, pos, bits = loo[k]
+        most = slip_evidence(k_demos, tree.n, bits, 0.0)  # no edit leaves less than 0
+        # the largest chance of the gap that the most evidence could make up for
+        level = max(alpha, 2.0 ** min(0.0, most - both - math.log2(k_demos)))
+        chance = gap_chance(model._require(), k_demos, gap, level)
+        if chance >= level:
+            continue
         after, move = _repair(tree, pos, bits)
-        random_like = bits >= _RANDOM_LIKE * _random_widening(tree)
         gain = bits - after
-        # one edit explains it: the slip is likelier than a clean plan by more
-        # than K / alpha (K demos could be the one), or the edit removes most
-        # of its widening, or all but what the others' widest shows
-        one_edit = move is not None and (
-            slip_evidence(k_demos, tree.n, bits, after) >= math.log2(k_demos / alpha)
-            or (gain >= _EDIT_BITS and (gain >= _EDIT_SHARE * bits or after <= second + 1e-9))
-        )
+        evidence = slip_evidence(k_demos, tree.n, bits, after) if move is not None else -math.inf
+        if chance < alpha:
+            random_like = bits >= _RANDOM_LIKE * _random_widening(tree)
+            # one edit explains it: the evidence for a slip, or the edit removes
+            # most of its widening, or all but what the others' widest shows
+            one_edit = move is not None and (
+                evidence >= floor
+                or (gain >= _EDIT_BITS and (gain >= _EDIT_SHARE * bits or after <= second + 1e-9))
+            )
+        else:  # a gap of some chance, made up for by strong evidence of a slip
+            random_like = False
+            one_edit = (
+                evidence >= floor and math.log2(1 / chance) + evidence - math.log2(k_demos) >= both
+            )
         if random_like or one_edit:
             fix = "" if move is None else _fix_text(tree, pos, move)
             found[k] = (after, fix, chance)
@@ -670,12 +685,13 @@ def diagnose_demos(
     larger than clean demos drawn from the model would show by chance, and
     it looks like a mistake: either like a random order (it widens the
     others' model by at least `min_bits`, at least half as much as a random
-    permutation would), or like a slip (one edit, a swap of two actions or
-    a move of one, explains it: :func:`slip_evidence` of at least
-    ``log2(K / alpha)`` bits, or the edit removes at least 2 bits and 80% of
-    its widening, or all but the others' widest), the chance of its gap
-    being below `alpha` in both cases; see ``docs/robust.md``.  It is set
-    aside, the others are judged again without it, and so on, up to
+    permutation would, with a chance of the gap below `alpha`), or like a
+    slip (one edit, a swap of two actions or a move of one, explains it:
+    :func:`slip_evidence` of at least ``log2(K / alpha)`` bits, with a
+    chance of the gap below `alpha` or made up for by the evidence; or, with
+    a chance below `alpha`, the edit removes at least 2 bits and 80% of its
+    widening, or all but the others' widest); see ``docs/robust.md``.  It
+    is set aside, the others are judged again without it, and so on, up to
     `max_outliers` demos.  For each suspect the verdict gives that edit as
     the suggested fix.
 
@@ -690,7 +706,8 @@ def diagnose_demos(
         The least widening a suspect must cause (2 bits: it multiplies the
         number of plans by four or more).
     alpha : float
-        Chance level of the gap (0.01).
+        Chance level of the gap (0.01); a slip also needs ``log2(K /
+        alpha)`` bits of evidence.
     share : None
         Deprecated, ignored (the test no longer uses it).
 
