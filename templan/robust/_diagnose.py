@@ -56,7 +56,8 @@ its gap is large too.  So the demo with the largest widening is a
 All ``K`` leave-one-out models cost O(K n) together: the generators of
 demos ``0..k-1`` and ``k+1..K-1`` are combined from prefix and suffix
 tables.  The best edit (swap two actions, or move one) is searched for
-the demos whose gap has a chance below ``alpha`` only.
+the three widest demos at most, and only for a demo whose gap has a chance
+that its largest possible evidence could make up for.
 """
 
 from __future__ import annotations
@@ -733,8 +734,9 @@ def diagnose_demos(
     combinations of the demos' generators); the chance level costs a few
     hundred draws of O(groups + K) each, plus per-(m, K) simulations of
     u-groups kept for the process; the three widest demos are judged
-    against the others without them, O(K n) each; the suggested edit costs
-    O(n^3) per suspect up to 64 actions, O(n^2) up to 1000 and O(n) beyond.
+    against the others without them, O(K n) each; the best edit costs
+    O(n^3) for each of them whose gap the evidence could make up for, up to
+    64 actions, O(n^2) up to 1000 and O(n) beyond.
     A mistake repeated in two demos
     supports itself and is not found; a mistake that makes the demo look
     like a clean one (two neighbours of a small group swapped, widening the
