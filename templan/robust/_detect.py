@@ -249,7 +249,7 @@ def p_value(
     restoring one is judged.  Exact enough to compare with `alpha`: a
     bound when that settles it, else a simulation with a fixed seed that
     stops as soon as the answer is known (``p >= alpha``) or after
-    ``2 / alpha`` draws.
+    ``max(100, 2 / alpha)`` draws.
     """
     if bits <= 1e-9:
         return 1.0

@@ -534,12 +534,12 @@ def learn_robust(
     Notes
     -----
     "auto" is greedy: the significant candidate that restores most is taken,
-    then the search starts again without it.  The likelihood ratio costs
-    O(1) per candidate (it follows from the restored structure).  Each round costs O(K n) plus
-    small models of the u-groups' children; the chance level of a candidate
-    in a u-group of k children comes from a bound or a fixed-seed
-    simulation of about ``2 / alpha`` draws, cached per (k, K).  Results are
-    deterministic.
+    then the search starts again without it.  Each round costs O(K n) plus
+    small models of the u-groups' children; the likelihood ratio is O(1)
+    per candidate (it follows from the restored structure); the chance
+    level of a candidate whose likelihood ratio passes comes from a bound
+    or a fixed-seed simulation of ``max(100, 0.8 / alpha)`` draws at
+    most, cached per system and process.  Results are deterministic.
 
     Examples
     --------
