@@ -11,6 +11,7 @@ import random
 import subprocess
 import sys
 from collections import Counter
+from pathlib import Path
 
 import pytest
 from hypothesis import assume, given, settings
@@ -621,15 +622,27 @@ def test_structure_without_likelihood_is_not_floating(monkeypatch: pytest.Monkey
         assert learn(demos, floating="auto").floating == ("a9",)
 
 
-@pytest.mark.parametrize("k", [3, 4, 6, 10])
+@pytest.mark.parametrize("k", [3, 4, 5, 6, 10])
 def test_no_floater_in_clean_demos_of_fixed_random_models(k: int) -> None:
-    """Clean demos of random models of 10 to 40 actions (drawn like
-    bench_robust.py's clean sets, seed 7): nothing is named floating."""
+    """Clean demos of random models of 10 to 40 actions with fan-out 3 to 8,
+    half of the sets drawn by lazy traversal (as in bench_robust.py, other
+    seeds): nothing is named floating, though some u-group leaves restore
+    2 bits or more."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from random_models import random_tem
+
     rng = random.Random(7000 + k)
-    for _ in range(8):
-        n = rng.randint(10, 40)
-        m = parse(ref_text(random_model(rng, n)))
-        demos = [list(m.sample(rng)) for _ in range(k)]
+    for i in range(12):
+        m = random_tem(rng.randint(10, 40), fanout=(3, 8), rng=rng)
+        demos = []
+        for _ in range(k):
+            if i % 2:
+                ex = m.executor()
+                while not ex.done:
+                    ex.step(rng.choice(ex.valid_next()))
+                demos.append(list(ex.prefix))
+            else:
+                demos.append(list(m.sample(rng)))
         assert learn(demos, floating="auto").floating == ()
 
 

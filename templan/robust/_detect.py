@@ -239,6 +239,7 @@ def p_value(
     parent: tuple[int, int, int] | None = None,
     k_local: int | None = None,
     leaves: int | None = None,
+    draws: int | None = None,
 ) -> float:
     """The chance of restoring `bits` or more by accident (see the module notes).
 
@@ -249,7 +250,7 @@ def p_value(
     restoring one is judged.  Exact enough to compare with `alpha`: a
     bound when that settles it, else a simulation with a fixed seed that
     stops as soon as the answer is known (``p >= alpha``) or after
-    ``max(100, 2 / alpha)`` draws.
+    `draws` draws (default ``max(100, 2 / alpha)``).
     """
     if bits <= 1e-9:
         return 1.0
@@ -266,7 +267,7 @@ def p_value(
             random.Random(7919 * k + 104729 * shape[1] + 31 * shape[0] + 13 * leaves + k_demos),
         )
     values, rng = _NULL[key]
-    limit = max(100, math.ceil(2.0 / alpha))
+    limit = max(100, math.ceil(2.0 / alpha)) if draws is None else draws
     exceed = 0
     i = 0
     while i < limit:

@@ -212,22 +212,24 @@ def _evidence(bits: float, k: int, k_demos: int, n: int) -> float:
     return k_demos * (bits + math.log2(k) - math.log2(n))
 
 
-def _is_floating(
-    c: Candidate, n: int, k_demos: int, alpha: float, min_bits: float
-) -> tuple[bool, float, float]:
+def _is_floating(c: Candidate, n: int, alpha: float, min_bits: float) -> tuple[bool, float, float]:
     """Does candidate `c` pass the tests of structure?  ``(passes, p, evidence)``.
 
     It must restore `min_bits`, make the demos at least ``4 / alpha`` times
     likelier (:func:`_evidence`), and restore more than an ordinary member
     of its u-group does by chance, at level ``CHANCE_FACTOR * alpha``.
+    Demos count once per distinct sequence of its u-group's parent (the
+    candidate's ``k_demos``): demos that read the same there say nothing
+    more about it (two of a teaching set's three demos often do).
     """
     if c.bits < min_bits or c.bits <= 1e-9:
         return False, 1.0, 0.0
-    evidence = _evidence(c.bits, c.k, k_demos, n)
+    evidence = _evidence(c.bits, c.k, c.k_demos, n)
     if evidence < math.log2(4.0 / alpha):
         return False, 1.0, evidence
     level = CHANCE_FACTOR * alpha
-    p = p_value(c.bits, c.k, c.k_demos, level, c.parent, c.k_local, c.leaves)
+    draws = max(100, math.ceil(2.0 / alpha))  # as many as at level alpha
+    p = p_value(c.bits, c.k, c.k_demos, level, c.parent, c.k_local, c.leaves, draws)
     return p < level, p, evidence
 
 
@@ -252,7 +254,7 @@ def _significant(
             continue
         if c.bits < min_bits or c.bits <= 1e-9:
             break
-        ok, p, _ = _is_floating(c, tree.n, len(set(map(tuple, demos))), alpha, min_bits)
+        ok, p, _ = _is_floating(c, tree.n, alpha, min_bits)
         if ok:
             out.append((c.bits, c.action, c.k, p))
             break
@@ -295,7 +297,7 @@ def find_floating(
         for c in sorted(cands, key=lambda c: (-c.bits, index[c.action])):
             if c.bits < min_bits or c.bits <= 1e-9:
                 break
-            ok, p, evidence = _is_floating(c, tree.n, len(set(current)), alpha, min_bits)
+            ok, p, evidence = _is_floating(c, tree.n, alpha, min_bits)
             if not ok:
                 continue
             if jackknife and not _survives(current, c.action, alpha, min_bits):
@@ -538,8 +540,8 @@ def learn_robust(
     small models of the u-groups' children; the likelihood ratio is O(1)
     per candidate (it follows from the restored structure); the chance
     level of a candidate whose likelihood ratio passes comes from a bound
-    or a fixed-seed simulation of ``max(100, 0.8 / alpha)`` draws at
-    most, cached per system and process.  Results are deterministic.
+    or a fixed-seed simulation of ``max(100, 2 / alpha)`` draws at most,
+    cached per system and process.  Results are deterministic.
 
     Examples
     --------
