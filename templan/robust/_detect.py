@@ -47,7 +47,8 @@ sequences, so repeated demos add no evidence.
 
 Likelihood.  The chance level alone lets ordinary members of large u-groups
 through, so ``templan.robust._learn`` also weighs the whole model: under the
-plain model ``P`` each of ``K`` distinct demos of ``n`` actions has
+plain model ``P`` each of the ``K`` demos of ``n`` actions (distinct in the
+system, as above) has
 probability ``1 / count(P)``, with ``f`` floating ``1 / (count(C) * n)``
 (``C`` the model without ``f``, and ``n`` places for ``f``), and
 ``count(P) / count(C) = k * 2 ** R(f)``, so the log-likelihood ratio is
