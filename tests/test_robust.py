@@ -622,6 +622,24 @@ def test_structure_without_likelihood_is_not_floating(monkeypatch: pytest.Monkey
         assert learn(demos, floating="auto").floating == ("a9",)
 
 
+def test_demos_alike_in_the_group_add_no_likelihood() -> None:
+    """The teaching set of a model: two of its three demos read the same in
+    the u-group's parent of 'c', so they count once; counted as three, the
+    demos would be 2^9.3 times likelier with 'c' floating, past 4 / alpha."""
+    from templan.robust._detect import candidates
+    from templan.robust._learn import _evidence, _orders
+
+    model = parse("[{n m} <d k> c <i l> {{e j a} <h f> g b}]")
+    demos = model.teaching_set()
+    assert len(set(demos)) == 3
+    plain = learn(demos)._require()
+    (c,) = [c for c in candidates(plain, _orders(plain, demos)) if c.action == "c"]
+    assert c.k_demos == 2
+    assert _evidence(c.bits, c.k, 3, plain.n) > math.log2(4 / 0.01)
+    assert _evidence(c.bits, c.k, c.k_demos, plain.n) < math.log2(4 / 0.01)
+    assert learn(demos, floating="auto").floating == ()
+
+
 @pytest.mark.parametrize("k", [3, 4, 5, 6, 10])
 def test_no_floater_in_clean_demos_of_fixed_random_models(k: int) -> None:
     """Clean demos of random models of 10 to 40 actions with fan-out 3 to 8,
