@@ -163,6 +163,25 @@ def _system(
     return (kind, kq, where, k, leaves)
 
 
+def _spliced(outer: Sequence[int], at: int, offset: int, inner: Sequence[int]) -> list[int]:
+    """`outer` (an order of a parent's children) with child `at` replaced by `inner`.
+
+    The parent's other children keep their places, renumbered ``0..k-2``
+    (those after `at` move down by one); the blocks of `inner` are numbered
+    from `offset` on.
+
+    >>> _spliced([2, 0, 1], 0, 2, [1, 0])
+    [1, 3, 2, 0]
+    """
+    out: list[int] = []
+    for c in outer:
+        if c == at:
+            out.extend(offset + x for x in inner)
+        else:
+            out.append(c if c < at else c - 1)
+    return out
+
+
 def _simulate_one(
     shape: tuple[int, int, int, int, int], k_demos: int, rng: random.Random
 ) -> float | None:
@@ -196,12 +215,7 @@ def _simulate_one(
                 rng.shuffle(outer)
             inner = list(range(k))
             rng.shuffle(inner)
-            d: list[int] = []
-            for c in outer:
-                if c == where:
-                    d.extend(n_q + x for x in inner)
-                else:
-                    d.append(c if c < where else c - 1)
+            d = _spliced(outer, where, n_q, inner)
             if tuple(d) not in distinct:
                 distinct.add(tuple(d))
                 seqs.append(d)
@@ -391,13 +405,7 @@ def candidates(tree: Tree, orders: Sequence[Sequence[int]]) -> list[Candidate]:
             offset = len(sibs) - 1  # the parent's other children are single blocks
             systems = []
             for outer, own in zip(parent_orders[q], inner):
-                whole_seq: list[int] = []
-                for c in outer:
-                    if c == at:
-                        whole_seq.extend(offset + i for i in own)
-                    else:
-                        whole_seq.append(c if c < at else c - 1)
-                systems.append(whole_seq)
+                systems.append(_spliced(outer, at, offset, own))
         distinct: list[list[int]] = []
         seen: set[tuple[int, ...]] = set()
         for sequence in systems:
