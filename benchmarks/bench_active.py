@@ -567,8 +567,9 @@ def section_breakdown(args: argparse.Namespace) -> None:
             cases.append((f"random {size}", target, passive * size, rng))
     demos = [line.split() for line in TESTER.read_text().splitlines() if line.strip()]
     tester = learn(demos)
+    tester_passive = 13.10 * len(tester.actions)
     for run in range(min(args.tester_runs, 8)):
-        cases.append(("TESTER", tester, 13.10 * 125, random.Random(args.seed * 1000 + run)))
+        cases.append(("TESTER", tester, tester_passive, random.Random(args.seed * 1000 + run)))
     rows = []
     shares: dict[str, dict[str, list[float]]] = {}
     for name, target, passive_cost, rng in cases:
