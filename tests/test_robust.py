@@ -579,28 +579,34 @@ def test_evidence_is_the_whole_model_likelihood_ratio() -> None:
     assert checked >= 100
 
 
-def test_a_floater_in_three_demos_is_found_by_its_likelihood(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
+def test_a_floater_in_three_demos_is_found_by_its_likelihood() -> None:
     """Three demos of a random model of 11 actions (bench_robust.py, seed 1),
     'a' moved at random: it restores 7.3 bits in a u-group of 8, which an
-    ordinary member does by chance in 2% of arrangements (templan once asked
-    for 1%), and the demos are 2^20 times likelier with it floating."""
+    ordinary member does by chance in 2% of arrangements, and the demos are
+    2^20 times likelier with it floating.  The former level ``2.5 * alpha``
+    found it; ``alpha / 3``, which holds false alarms down where the u-group
+    is the whole model and the likelihood cannot help, misses it (the price
+    in recall with three demos)."""
+    from templan.robust._detect import candidates
+    from templan.robust._learn import _evidence, _orders
+
     demos = [
         d.split()
         for d in ["a c i k g b d f e h j", "j b f h a e d i c k g", "d f h e a b j c i k g"]
     ]
     assert str(learn(demos)) == "[a <{c i} k g> b d f e h j]"
-    model = learn(demos, floating="auto")
-    assert model.floating == ("a",)
-    assert str(model.core) == "{<{c i} k g> {{b {d <f {e h}>}} j}}"
-    (found,) = model.report.floating
-    assert found.bits == pytest.approx(math.log2(learn(demos).count() / model.core.count() / 8))
-    assert 0.01 < found.p_value < 0.025
-    assert found.evidence == pytest.approx(3 * (found.bits + 3 - math.log2(11)))
-    with monkeypatch.context() as patch:  # at the former chance level it is missed
-        patch.setattr("templan.robust._learn.CHANCE_FACTOR", 1.0)
-        assert learn(demos, floating="auto").floating == ()
+    assert learn(demos, floating="auto").floating == ()
+    plain = learn(demos)._require()
+    (c,) = [c for c in candidates(plain, _orders(plain, demos)) if c.action == "a"]
+    core = learn([[x for x in d if x != "a"] for d in demos])
+    assert c.bits == pytest.approx(math.log2(learn(demos).count() / core.count() / 8))
+    assert _evidence(c.bits, c.k, c.k_demos, plain.n) == pytest.approx(
+        3 * (c.bits + 3 - math.log2(11))
+    )
+    assert _evidence(c.bits, c.k, c.k_demos, plain.n) > math.log2(4 / 0.01)
+    args = (c.bits, c.k, c.k_demos)
+    assert 0.01 < p_value(*args, 0.025, c.parent, c.k_local, c.leaves, 200) < 0.025
+    assert p_value(*args, 0.01 / 3, c.parent, c.k_local, c.leaves, 300, c.weights) > 0.01 / 3
 
 
 def test_structure_without_likelihood_is_not_floating(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -1145,3 +1151,117 @@ def test_robust_operations_on_a_deep_chain(deep: int) -> None:
     half = list(two.sample(rng))[: DEEP // 2]
     assert learn_partial(demos[:2], [half]) == two
     assert len(learn_variants(demos)) == 1
+
+
+# -- the chance level under lazy traversal --------------------------------------------------
+
+
+def _lazy_child_orders(model: templan.TEM) -> dict[tuple[int, ...], float]:
+    """Exact distribution of the order of the root's children under lazy traversal.
+
+    Brute force over the executor: every valid next action equally likely.
+    """
+    t = model._tree
+    kids = t.children[t.root]
+    child_of = {}
+    for j, c in enumerate(kids):
+        for a in t.names[t.start[c] : t.end[c] + 1]:
+            child_of[a] = j
+    out: dict[tuple[int, ...], float] = {}
+    todo = [(model.executor(), 1.0)]
+    while todo:
+        ex, p = todo.pop()
+        if ex.done:
+            order = tuple(dict.fromkeys(child_of[a] for a in ex.prefix))
+            out[order] = out.get(order, 0.0) + p
+            continue
+        nxt = ex.valid_next()
+        for a in nxt:
+            todo.append((ex.copy().step(a), p / len(nxt)))
+    return out
+
+
+@pytest.mark.parametrize("text", ["[a [b c d] <e f> g]", "[{a b} c <d [e f g]> {h i j}]"])
+def test_lazy_weights_are_the_chances_of_lazy_traversal(text: str) -> None:
+    """Lazy traversal runs a u-group's children in the order that picking
+    each with probability proportional to its number of possible first
+    actions gives (the weights of the lazy chance level), checked against
+    enumerating every lazy run."""
+    from templan.robust._detect import _first_actions, _weighted_order
+
+    model = parse(text)
+    t = model._tree
+    w = _first_actions(t)
+    assert w[t.root] == len(model.executor().valid_next())
+    weights = [w[c] for c in t.children[t.root]]
+    exact = _lazy_child_orders(model)
+    for order, p in exact.items():
+        q, left = 1.0, sum(weights)
+        for j in order:
+            q *= weights[j] / left
+            left -= weights[j]
+        assert p == pytest.approx(q)
+    rng = random.Random(5)
+    draws = Counter(tuple(_weighted_order(weights, rng)) for _ in range(20000))
+    for order, p in exact.items():
+        assert abs(draws[order] / 20000 - p) < 4 * math.sqrt(p / 20000) + 1e-3
+
+
+FLAT_U_CLEAN = [  # clean demos of one u-group, bench_robust_families.py seed 0
+    ["a6 a7 a5 a3 a1 a4 a2 a0", "a6 a5 a3 a2 a7 a0 a1 a4", "a6 a3 a5 a2 a0 a1 a7 a4"],
+    [
+        "a4 a6 a7 a1 a0 a2 a3 a5",
+        "a1 a4 a3 a6 a0 a2 a7 a5",
+        "a1 a7 a6 a3 a4 a5 a0 a2",
+        "a6 a4 a5 a1 a7 a0 a3 a2",
+    ],
+    [
+        "a0 a3 a4 a2 a1 a5",
+        "a0 a4 a5 a3 a2 a1",
+        "a4 a2 a1 a0 a5 a3",
+        "a2 a1 a0 a4 a5 a3",
+        "a2 a1 a5 a0 a3 a4",
+        "a4 a5 a0 a2 a3 a1",
+    ],
+]
+
+
+@pytest.mark.parametrize("demos", FLAT_U_CLEAN)
+def test_no_floater_in_clean_demos_of_one_u_group(
+    demos: list[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A model that is one u-group: the likelihood test cannot help (the
+    u-group is the whole model, ``k = n``), so the chance level alone must
+    hold false alarms down.  Removing one member restores 3.6 to 8.3 bits
+    by chance, p between 0.005 and 0.025; the former level ``2.5 * alpha``
+    named it floating (2% of such sets, against 1 in 300 now)."""
+    split = [d.split() for d in demos]
+    assert "[" in str(learn(split))
+    assert learn(split, floating="auto").floating == ()
+    with monkeypatch.context() as patch:
+        patch.setattr("templan.robust._learn.CHANCE_FACTOR", 2.5)
+        assert len(learn(split, floating="auto").floating) == 1
+
+
+def test_the_chance_level_holds_for_lazy_traversal(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Five demos of [a7 a8 <[a5 {a0 a4 a6} {a1 a12}] [a3 a9 a13]> {{a11 a14}
+    <a2 a10>} a15] by lazy traversal (bench_robust_families.py, seed 0), which
+    runs the root's children with more possible first actions early: a8's
+    removal restores 3.6 bits, p = 0.0025 if the children were arranged
+    uniformly, but 0.0095 under lazy traversal, so it is not floating."""
+    from templan.robust import _detect
+
+    demos = [
+        d.split()
+        for d in [
+            "a15 a8 a12 a1 a0 a4 a6 a5 a13 a9 a3 a11 a14 a2 a10 a7",
+            "a15 a0 a4 a6 a12 a1 a5 a9 a3 a13 a11 a14 a2 a10 a8 a7",
+            "a15 a5 a1 a12 a6 a4 a0 a3 a9 a13 a8 a11 a14 a2 a10 a7",
+            "a7 a2 a10 a11 a14 a5 a6 a4 a0 a12 a1 a13 a3 a9 a15 a8",
+            "a0 a4 a6 a1 a12 a5 a9 a13 a3 a14 a11 a2 a10 a8 a7 a15",
+        ]
+    ]
+    assert learn(demos, floating="auto").floating == ()
+    with monkeypatch.context() as patch:
+        patch.setattr(_detect, "_lazy_weights", lambda shape, weights: ((), ()))
+        assert learn(demos, floating="auto").floating == ("a8",)

@@ -45,6 +45,18 @@ divided by the probability ``>= 1 - (the same bound for k)`` that the whole
 group is prime, times the number of leaf members.  ``K`` counts distinct
 sequences, so repeated demos add no evidence.
 
+Demos drawn by lazy traversal (uniform among the valid next actions at
+every step) do not arrange a u-group's children uniformly: each comes next
+with probability proportional to the number of actions that can start it
+(:func:`_first_actions`: 1 for a leaf, all of a u-group's children's), so
+children that are groups tend to come first, and orders agree more often
+by chance.  Where the u-group's children (or, for a u-group parent, the
+parent's) differ in that number, the chance level is also simulated with
+the children drawn that way (:func:`_weighted_order`, the weights read off
+the plain model), and the larger p-value is the answer: the level holds for
+either sampler.  (No bound is used for it; when the data's structure is
+all but impossible under lazy traversal, the uniform answer stands.)
+
 Likelihood.  The chance level alone lets ordinary members of large u-groups
 through, so ``templan.robust._learn`` also weighs the whole model: under the
 plain model ``P`` each of the ``K`` demos of ``n`` actions (distinct in the
@@ -54,7 +66,7 @@ probability ``1 / count(P)``, with ``f`` floating ``1 / (count(C) * n)``
 ``count(P) / count(C) = k * 2 ** R(f)``, so the log-likelihood ratio is
 ``K * (R(f) + log2(k / n))`` bits.  ``f`` is floating when it restores at
 least ``min_bits``, that ratio reaches ``log2(4 / alpha)``, its p-value is
-below ``2.5 * alpha`` and its placement is not bound to one side of some
+below ``alpha / 3`` and its placement is not bound to one side of some
 action; the most restoring such candidate is taken first, then the search
 starts again without it.
 """
@@ -88,6 +100,9 @@ class Candidate:
     parent: tuple[int, int, int] | None = None  # (kind, children, position class) of the parent
     k_local: int = 0  # distinct quotients of the u-group itself (for the bound)
     leaves: int = 1  # leaf children of its u-group (the candidates it competes with)
+    #: Lazy-traversal weights (possible first actions) of the u-group's
+    #: children, leaves first, then of the parent's other children.
+    weights: tuple[tuple[int, ...], tuple[int, ...]] = ((), ())
 
 
 # -- learning on small integer sequences (no validation: internal) --------------
@@ -182,8 +197,52 @@ def _spliced(outer: Sequence[int], at: int, offset: int, inner: Sequence[int]) -
     return out
 
 
+def _weighted_order(weights: Sequence[int], rng: random.Random) -> list[int]:
+    """An order of ``0..len(weights)-1`` as lazy traversal runs them.
+
+    At every step it picks one of the items not yet run with probability
+    proportional to its weight (the number of actions that can start it):
+    uniform among the valid next actions.
+    """
+    left = list(range(len(weights)))
+    total = sum(weights)
+    out = []
+    while left:
+        x = rng.random() * total
+        j = 0
+        while j < len(left) - 1 and x >= weights[left[j]]:
+            x -= weights[left[j]]
+            j += 1
+        item = left.pop(j)
+        total -= weights[item]
+        out.append(item)
+    return out
+
+
+def _lazy_weights(
+    shape: tuple[int, int, int, int, int], weights: tuple[tuple[int, ...], tuple[int, ...]]
+) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """The weights of the u-group's children and of its parent's children (the
+    u-group at its place), or ``()`` where every weight is equal (uniform)."""
+    kind_q, kq, where, _, _ = shape
+    inner, others = weights
+    if not inner:
+        return (), ()
+    outer: tuple[int, ...] = ()
+    if kind_q == U and len(others) == kq - 1:
+        outer = (*others[:where], sum(inner), *others[where:])
+        if len(set(outer)) == 1:
+            outer = ()
+    if len(set(inner)) == 1:
+        inner = ()
+    return inner, outer
+
+
 def _simulate_one(
-    shape: tuple[int, int, int, int, int], k_demos: int, rng: random.Random
+    shape: tuple[int, int, int, int, int],
+    k_demos: int,
+    rng: random.Random,
+    weights: tuple[tuple[int, ...], tuple[int, ...]] = ((), ()),
 ) -> float | None:
     """One draw of the largest ``R(f)`` over the members ``f`` of an ordinary u-group.
 
@@ -195,6 +254,9 @@ def _simulate_one(
     with ``k`` children, the parent of the same kind and size; the
     statistic is the largest ``R`` over the u-group's first `leaves`
     members (the leaf children, which are the candidates in the data).
+    With `weights` (from :func:`_lazy_weights`: the u-group's children's,
+    the parent's children's, ``()`` for uniform), u-groups run their
+    children as lazy traversal does (:func:`_weighted_order`).
     """
     kind_q, kq, where, k, n_leaves = shape
     n_q = kq - 1
@@ -204,6 +266,7 @@ def _simulate_one(
     )
     if k_demos > possible:
         return None
+    inner_w, outer_w = weights  # as _lazy_weights gives them
     for _ in range(1000):
         seqs: list[list[int]] = []
         distinct: set[tuple[int, ...]] = set()
@@ -212,9 +275,15 @@ def _simulate_one(
             if kind_q == R and rng.random() < 0.5:
                 outer.reverse()
             elif kind_q == U:
-                rng.shuffle(outer)
-            inner = list(range(k))
-            rng.shuffle(inner)
+                if outer_w:
+                    outer = _weighted_order(outer_w, rng)
+                else:
+                    rng.shuffle(outer)
+            if inner_w:
+                inner = _weighted_order(inner_w, rng)
+            else:
+                inner = list(range(k))
+                rng.shuffle(inner)
             d = _spliced(outer, where, n_q, inner)
             if tuple(d) not in distinct:
                 distinct.add(tuple(d))
@@ -255,6 +324,7 @@ def p_value(
     k_local: int | None = None,
     leaves: int | None = None,
     draws: int | None = None,
+    weights: tuple[tuple[int, ...], tuple[int, ...]] = ((), ()),
 ) -> float:
     """The chance of restoring `bits` or more by accident (see the module notes).
 
@@ -265,31 +335,57 @@ def p_value(
     restoring one is judged.  Exact enough to compare with `alpha`: a
     bound when that settles it, else a simulation with a fixed seed that
     stops as soon as the answer is known (``p >= alpha``) or after
-    `draws` draws (default ``max(100, 2 / alpha)``).
+    `draws` draws (default ``max(100, 2 / alpha)``).  With `weights` (a
+    candidate's ``weights``: how many actions can start each child), the
+    chance under lazy traversal is simulated too, and the larger of the
+    two is the answer (unless the data's structure is all but impossible
+    under lazy traversal).
     """
     if bits <= 1e-9:
         return 1.0
     if leaves is None:
         leaves = k
+    shape = _system(parent, k, leaves)
+    limit = max(100, math.ceil(2.0 / alpha)) if draws is None else draws
     bound = min(1.0, leaves * chance_bound(k, k_demos if k_local is None else k_local))
     if bound < alpha:  # a union bound over the leaf members
-        return bound
-    shape = _system(parent, k, leaves)
-    key = (*shape, k_demos)
+        uniform = bound
+    else:
+        found = _simulated_p(bits, shape, k_demos, alpha, limit, ((), ()))
+        if found is None:
+            return 1.0
+        uniform = found
+    lazy = _lazy_weights(shape, weights)
+    if uniform >= alpha or lazy == ((), ()):
+        return uniform
+    found = _simulated_p(bits, shape, k_demos, alpha, limit, lazy)
+    return uniform if found is None else max(uniform, found)
+
+
+def _simulated_p(
+    bits: float,
+    shape: tuple[int, int, int, int, int],
+    k_demos: int,
+    alpha: float,
+    limit: int,
+    weights: tuple[tuple[int, ...], tuple[int, ...]],
+) -> float | None:
+    """The share of simulated draws restoring `bits` or more (None: no draw possible)."""
+    key = (*shape, k_demos, *weights[0], -1, *weights[1])
     if key not in _NULL:
-        _NULL[key] = (
-            [],
-            random.Random(7919 * k + 104729 * shape[1] + 31 * shape[0] + 13 * leaves + k_demos),
-        )
+        kind_q, kq, _, k, leaves = shape
+        seed = 7919 * k + 104729 * kq + 31 * kind_q + 13 * leaves + k_demos
+        if weights != ((), ()):
+            seed = hash(key) & 0xFFFFFFFF  # ints only: the same in every process
+        _NULL[key] = ([], random.Random(seed))
     values, rng = _NULL[key]
-    limit = max(100, math.ceil(2.0 / alpha)) if draws is None else draws
     exceed = 0
     i = 0
     while i < limit:
         if i == len(values):
-            v = _simulate_one(shape, k_demos, rng)
+            v = _simulate_one(shape, k_demos, rng, weights)
             if v is None:
-                return 1.0
+                return None
             values.append(v)
         if values[i] >= bits - 1e-9:
             exceed += 1
@@ -343,6 +439,7 @@ def candidates(tree: Tree, orders: Sequence[Sequence[int]]) -> list[Candidate]:
             pos[i] = p
         positions.append(pos)
     parent_of = tree.parent
+    starts = _first_actions(tree)
     out: list[Candidate] = []
     parent_orders: dict[int, list[list[int]]] = {}
     for v in tree.preorder:
@@ -391,6 +488,10 @@ def candidates(tree: Tree, orders: Sequence[Sequence[int]]) -> list[Candidate]:
             local.add(tuple(quotient))
         q = parent_of[v]
         parent: tuple[int, int, int] | None = None
+        own_w = tuple(1 for _ in leaves) + tuple(sorted(starts[c] for c in kids if kind[c] != LEAF))
+        other_w: tuple[int, ...] = ()
+        if q >= 0 and kind[q] == U:
+            other_w = tuple(sorted(starts[c] for c in children[q] or () if c != v))
         if q < 0:
             systems = inner
             offset = 0
@@ -431,8 +532,30 @@ def candidates(tree: Tree, orders: Sequence[Sequence[int]]) -> list[Candidate]:
                     parent,
                     len(local),
                     len(leaves),
+                    (own_w, other_w),
                 )
             )
+    return out
+
+
+def _first_actions(tree: Tree) -> list[int]:
+    """For every node, how many of its actions can start it (lazy traversal's weight).
+
+    A leaf 1, an s-group its first child's, an r-group its first and last
+    child's, a u-group all its children's.  Iterative, O(n).
+    """
+    kind, children = tree.kind, tree.children
+    out = [1] * len(kind)
+    for v in reversed(tree.preorder):
+        kids = children[v]
+        if kids is None:
+            continue
+        if kind[v] == S:
+            out[v] = out[kids[0]]
+        elif kind[v] == R:
+            out[v] = out[kids[0]] + out[kids[-1]]
+        else:
+            out[v] = sum(out[c] for c in kids)
     return out
 
 

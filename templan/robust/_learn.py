@@ -20,7 +20,10 @@ __all__ = ["learn_robust", "RobustReport", "FloatingReport", "report_text", "rep
 
 #: The chance level of the restored structure a floating action needs, as a
 #: multiple of ``alpha`` (its likelihood ratio must also reach ``4 / alpha``).
-CHANCE_FACTOR = 2.5
+#: Where the u-group is (nearly) the whole model the likelihood test passes
+#: whenever the structure test does, so this level alone bounds the false
+#: alarms there: a third of ``alpha`` holds them near 1 in 300 sets.
+CHANCE_FACTOR = 1 / 3
 
 
 @dataclass(frozen=True)
@@ -217,7 +220,8 @@ def _is_floating(c: Candidate, n: int, alpha: float, min_bits: float) -> tuple[b
 
     It must restore `min_bits`, make the demos at least ``4 / alpha`` times
     likelier (:func:`_evidence`), and restore more than an ordinary member
-    of its u-group does by chance, at level ``CHANCE_FACTOR * alpha``.
+    of its u-group does by chance, at level ``CHANCE_FACTOR * alpha``
+    (under uniform and under lazy-traversal arrangements, the larger).
     Demos count once per distinct sequence of its u-group's parent (the
     candidate's ``k_demos``): demos that read the same there say nothing
     more about it (two of a teaching set's three demos often do).
@@ -228,8 +232,10 @@ def _is_floating(c: Candidate, n: int, alpha: float, min_bits: float) -> tuple[b
     if evidence < math.log2(4.0 / alpha):
         return False, 1.0, evidence
     level = CHANCE_FACTOR * alpha
-    draws = max(100, math.ceil(2.0 / alpha))  # as many as at level alpha
-    p = p_value(c.bits, c.k, c.k_demos, level, c.parent, c.k_local, c.leaves, draws)
+    # A Monte Carlo test: with ceil(1 / level) draws, p < level means no draw
+    # restored as much, which happens with chance 1 / (draws + 1) under the null.
+    draws = max(100, math.ceil(1.0 / level))
+    p = p_value(c.bits, c.k, c.k_demos, level, c.parent, c.k_local, c.leaves, draws, c.weights)
     return p < level, p, evidence
 
 
@@ -490,10 +496,12 @@ def learn_robust(
     floating : "auto", list of str, or None
         ``"auto"`` finds floating actions: an action is floating when taking
         it out restores at least `min_bits` of structure, more than chance
-        would at level ``2.5 * alpha`` if it were an ordinary member of its
-        group, the demos are at least ``4 / alpha`` times likelier with it
-        floating than under the plain model (the size principle, over the
-        whole model), and it does not keep to one side of another action of
+        would at level ``alpha / 3`` if it were an ordinary member of its
+        group (its children arranged uniformly, or as lazy traversal
+        arranges them, whichever is likelier to restore as much), the
+        demos are at least ``4 / alpha`` times likelier with it floating
+        than under the plain model (the size principle, over the whole
+        model), and it does not keep to one side of another action of
         its scope in every demo more than a randomly placed action would at
         level `alpha` (see ``docs/robust.md``).
         A list names them; None means none.
@@ -540,8 +548,9 @@ def learn_robust(
     small models of the u-groups' children; the likelihood ratio is O(1)
     per candidate (it follows from the restored structure); the chance
     level of a candidate whose likelihood ratio passes comes from a bound
-    or a fixed-seed simulation of ``max(100, 2 / alpha)`` draws at most,
-    cached per system and process.  Results are deterministic.
+    or a fixed-seed simulation of ``max(100, 3 / alpha)`` draws at most
+    (twice: uniform and lazy-traversal arrangements), cached per system and
+    process.  Results are deterministic.
 
     Examples
     --------
