@@ -47,6 +47,7 @@ from .errors import DemoError, TemplanError
 
 if TYPE_CHECKING:  # pragma: no cover
     from .domain import Domain
+    from .domain.counting import _SharedCounts
     from .model import TEM
 
 __all__ = [
@@ -811,6 +812,10 @@ _SEARCH_KINDS = frozenset({"reverse", "reorder", "split"})
 #: An s-group of k children hides reversible structure with prior chance
 #: ``k^2 / (k^2 + _HIDDEN_SCALE)`` (even odds at k = 6).
 _HIDDEN_SCALE = 36.0
+#: With a domain: do the counts of the session's models share their subtrees' transfers
+#: (:class:`templan.domain.counting._SharedCounts`)?  Off only to measure and test the
+#: counts made one model at a time.
+_SHARE_COUNTS = True
 #: With a domain: how many generalisations of a hidden one to try.
 _UNSEEN_LOOK = 30
 #: With a domain: how many steps above the model a dissolved group is looked for.
@@ -975,6 +980,13 @@ class TeachingSession:
         self._domain = domain
         self._domains: dict[str, Domain] = {}
         self._counts: dict[str, int] = {}
+        # Transfers of subtrees, shared by the counts of every model of the session.
+        self._shared_counts: _SharedCounts | None = None
+        self._model_count: tuple[Tree | None, int] = (None, 0)  # the current model's count
+        if domain is not None and _SHARE_COUNTS:
+            from .domain.counting import _SharedCounts
+
+            self._shared_counts = _SharedCounts()
         self._needs: list[int] | None = None
         self._orders: _Orders | None = None
         self._hidden_of: dict[tuple[Any, ...], bool] = {}
@@ -1458,7 +1470,11 @@ class TeachingSession:
         precedence the preconditions force (:func:`_hidden_cover`) adds no
         valid plan and is passed over without counting.  So each one costs
         O(n) and, only when it may have a new valid plan, one learning step
-        and a count of its valid plans (kept per model).
+        and a count of its valid plans (kept per model).  The generalisation
+        differs from the model in a group or two, and the count shares the
+        transfers of every other subtree with the models counted before
+        (:meth:`_count`), so it evaluates only the groups on the path from
+        the changed ones to the root.
 
         A generalisation that dissolves a group and adds no valid plan
         either is put aside in turn, and only its own dissolved groups are
@@ -1759,12 +1775,31 @@ class TeachingSession:
         return self._count(self._model)
 
     def _count(self, model: TEM) -> int:
-        """`model`'s valid plans under the domain, kept per model for the whole session."""
+        """`model`'s valid plans under the domain, kept per model for the whole session.
+
+        With the shared transfers (:data:`_SHARE_COUNTS`), counted from the
+        domain's compiled preconditions over `model`'s tree, so only the
+        groups no model counted before are evaluated
+        (:func:`templan.domain.counting.count_tree`).
+        """
+        tree = model._require()
+        if model is self._model and self._model_count[0] is tree:
+            return self._model_count[1]
         key = model.notation()
         counts = self._counts
         count = counts.get(key)
         if count is None:
-            count = counts[key] = self._under(model, key).count()
+            shared = self._shared_counts
+            if shared is not None:
+                from .domain.counting import count_tree
+
+                assert self._domain is not None
+                count = count_tree(self._domain._engine(), tree, shared)
+            else:
+                count = self._under(model, key).count()
+            counts[key] = count
+        if model is self._model:
+            self._model_count = (tree, count)
         return count
 
     def _under(self, model: TEM, key: str | None = None) -> Domain:
@@ -1781,6 +1816,7 @@ class TeachingSession:
             if len(cache) >= 256:
                 del cache[next(iter(cache))]  # the least recently used
             here = _with_model(self._domain, model)
+            here._engine().shared_counts = self._shared_counts
         cache[key] = here  # (re)inserted last: the most recent
         return here
 

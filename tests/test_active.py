@@ -9,6 +9,7 @@ import json
 import math
 import random
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import pytest
@@ -859,3 +860,55 @@ def test_the_first_candidates_of_a_hidden_cover_come_in_the_order_of_all_candida
         limit = rng.choice([1, 5, 30])
         want = list(itertools.islice(_candidates(tree), limit))
         assert list(_first_candidates(tree, limit, prefixes)) == want
+
+
+def _run_with_domain(
+    domain: templan.Domain, target: TEM, first: Sequence[str], free: templan.Domain
+) -> tuple[list[tuple[tuple[str, ...], bool]], TEM, bool]:
+    """A whole session under `domain`, answered from `target`: its answers, model and done."""
+    session = TeachingSession(list(first), domain=domain)
+    answers = []
+    while (q := session.propose()) is not None:
+        assert isinstance(q, Question)
+        valid = target.accepts(q.plan) and free.accepts(q.plan)
+        answers.append((q.plan, valid))
+        session.answer(valid)
+    return answers, session.model, session.done
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_with_a_domain_shared_counts_ask_and_end_as_counting_each_model_alone(
+    seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Counting the session's models with shared subtree transfers changes nothing.
+
+    The same questions, answers, final model and ``done`` as counting every
+    model from scratch, on random state domains (their model the task) and
+    on flat domains with a random task; and the session ends at the task's
+    valid plans.
+    """
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from random_domains import random_state_domain
+
+    from templan import active
+    from templan.active import _with_model
+    from templan.domain import Domain
+
+    rng = random.Random(9100 + seed)
+    cases = []
+    for _ in range(2):
+        domain = random_state_domain(rng.randint(8, 14), rng)
+        cases.append((domain, domain.model, domain.sample(rng)))
+    spec, target, _, first = _precondition_case(9100 + seed)
+    cases.append((Domain.from_dict(spec), target, first))
+    for domain, target, first in cases:
+        free = _with_model(domain, parse("[" + " ".join(domain.actions) + "]"))
+        monkeypatch.setattr(active, "_SHARE_COUNTS", False)
+        alone = _run_with_domain(domain, target, first, free)
+        monkeypatch.setattr(active, "_SHARE_COUNTS", True)
+        shared = _run_with_domain(domain, target, first, free)
+        assert shared[0] == alone[0]
+        assert shared[1] == alone[1] and shared[2] == alone[2] is True
+        want = _with_model(domain, target).count()
+        assert _with_model(domain, shared[1]).count() == want
+        assert all(target.accepts(p) for p in shared[1].teaching_set())

@@ -286,3 +286,108 @@ def test_pairs_and_a_final_step_count_with_symmetry(k: int) -> None:
         assert domain.validate(plan) and plan[-1] == "deliver"
     if k == 3:
         assert fact_domain.count() == brute_count({"actions": by_fact, "initial": ["g"]})
+
+
+# -- transfers shared across models (teaching sessions count many models alike) -------------
+def _nearby_models(rng: random.Random, model: templan.TEM, k: int) -> list[templan.TEM]:
+    """`model` and `k` models learnt from it and plans that move a random stretch of one."""
+    out = [model]
+    for _ in range(k):
+        base = rng.choice(out)
+        plan = list(base.sample(rng))
+        i, j = sorted(rng.sample(range(len(plan) + 1), 2))
+        if rng.random() < 0.5:
+            plan[i:j] = plan[i:j][::-1]
+        else:
+            plan = plan[:i] + plan[j : j + 1] + plan[i:j] + plan[j + 1 :]
+        grown = base.copy()
+        grown.add(plan)
+        out.append(grown)
+    rng.shuffle(out)
+    return out
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_counts_with_shared_transfers_equal_counts_alone(seed: int) -> None:
+    """One store of transfers for many models of one domain: the same counts as alone.
+
+    Against brute force (small domains) and a fresh counter per model;
+    budgeted counts in between must leave only exact values in the store.
+    """
+    from templan.domain.counting import _SharedCounts, count_tree
+
+    rng = random.Random(500 + seed)
+    checked = used = 0
+    for _ in range(6):
+        n = rng.randint(3, 12)
+        spec = random_domain(rng, n, flat=False)
+        if "model" not in spec:
+            continue
+        try:
+            Domain.from_dict(spec)
+        except templan.DomainError:
+            continue
+        store = _SharedCounts()
+        base = Domain.from_dict(spec)._engine()
+        for model in _nearby_models(rng, templan.parse(spec["model"]), 12):
+            here = {**spec, "model": str(model)}
+            alone = Domain.from_dict(here).count()
+            if n <= 7:
+                assert alone == brute_count(here), here
+            shared = Domain.from_dict(here)
+            shared._engine().shared_counts = store
+            if rng.random() < 0.3:
+                try:
+                    shared.count(max_states=rng.randint(1, 10))
+                except templan.BudgetExceededError:
+                    pass
+                shared = Domain.from_dict(here)  # a fresh counter: the store alone carries over
+                shared._engine().shared_counts = store
+            assert shared.count() == alone, here
+            # The compiled preconditions over the model's tree, without a domain for it.
+            assert count_tree(base, model._require(), store) == alone, here
+            assert count_tree(base, model._require()) == alone, here
+            if alone:
+                plan = shared.sample(rng)
+                assert shared.validate(plan) and model.accepts(plan)
+            checked += 1
+        used += bool(store.values)
+    assert checked > 20 and used > 0
+
+
+def test_shared_transfers_refuse_other_preconditions() -> None:
+    """A store fixed by one domain's preconditions is not used for another's."""
+    from templan.domain.counting import _SharedCounts
+
+    store = _SharedCounts()
+    spec = pick_place_spec(3)
+    model = "[<pick_0 place_0> <pick_1 place_1> <pick_2 place_2>]"
+    first = Domain.from_dict({**spec, "model": model})
+    first._engine().shared_counts = store
+    assert first.count() == 6
+    other = dict(spec["actions"])
+    other["place_2"] = {**other["place_2"], "adds": []}  # the gripper stays full after it
+    second = Domain.from_dict({**spec, "actions": other, "model": model})
+    second._engine().shared_counts = store
+    assert second.count() == 2  # place_2 last
+    assert second._engine().counter.shared is None
+
+
+def test_count_tree_without_state_counts_by_the_rules_or_the_block_search() -> None:
+    """Precedences only: linear extensions, and alike blocks in a big u-group."""
+    from templan.domain.counting import count_tree
+
+    k = 8
+    actions = {f"p{i}": {} for i in range(k)} | {f"q{i}": {"after": [f"p{i}"]} for i in range(k)}
+    flat = "[" + " ".join(actions) + "]"
+    spec = {"name": "pairs", "actions": actions, "model": flat}
+    base = Domain.from_dict(spec)._engine()
+    assert not base.has_state
+    want = math.factorial(2 * k) // 2**k
+    assert (
+        count_tree(base, templan.parse(flat)._require()) == want == Domain.from_dict(spec).count()
+    )
+    paired = "[" + " ".join(f"{{p{i} q{i}}}" for i in range(k)) + "]"
+    assert count_tree(base, templan.parse(paired)._require()) == math.factorial(k)
+    small = "<{p0 q0} " + " ".join(a for a in actions if a not in ("p0", "q0")) + ">"
+    assert count_tree(base, templan.parse(small)._require()) == 1

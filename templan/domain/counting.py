@@ -68,6 +68,7 @@ from ..execute import _COMPLETE, _NOTHING_STARTED
 from .rules import BACKWARD, FORWARD
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .._tree import Tree
     from ..execute import Executor
     from .budget import Budget
     from .planner import _Engine
@@ -259,6 +260,116 @@ class _UInfo:
         self.single: list[bool] = []  # component of one child: its transfer is the value
 
 
+class _SharedCounts:
+    """Transfers kept across the counters of one domain's preconditions over many models.
+
+    A node's transfer (what running its subtree from some facts leaves, and
+    in how many valid orders) depends only on the subtree: its kinds and
+    children in order, the actions at its leaves (so which facts it reads
+    and writes, and which facts are read outside it), and the precedences
+    between its own actions, which attach to its groups alone
+    (:func:`~templan.domain.rules.normalise`: by lowest common ancestor).
+    So two models that share a subtree share its transfers, whatever the
+    rest of each model: the counters of the models of a teaching session,
+    which differ from each other in a group or two, evaluate only the
+    groups on the path from the changed ones to the root.
+
+    Subtrees are named by interned keys (kind, directions an r-group may
+    run, the precedence edges between a u-group's children by position,
+    and the children's keys; a leaf by its action's name), so the same
+    subtree gets the same name in every model.  The counters must count
+    the same preconditions: the first counter attached fixes them (the
+    facts kept and every action's reads and writes), and a counter of
+    other preconditions is not attached (:meth:`attach` returns False).
+    Only exact values are kept (not the lower bounds of a search that ran
+    out of budget).  At most `limit` values are kept; beyond that the
+    store starts over.
+    """
+
+    __slots__ = ("intern", "key", "limit", "values")
+
+    def __init__(self, limit: int = 1_000_000):
+        self.intern: dict[tuple[Any, ...], int] = {}
+        self.values: dict[Key, Value] = {}
+        self.key: tuple[Any, ...] | None = None
+        self.limit = limit
+
+    def attach(self, key: tuple[Any, ...]) -> bool:
+        """May a counter whose preconditions are `key` use this store?"""
+        if self.key is None:
+            self.key = key
+        return self.key == key
+
+    def put(self, key: Key, value: Value) -> None:
+        values = self.values
+        if len(values) >= self.limit:
+            values.clear()
+        values[key] = value
+
+
+class _Compiled:
+    """One engine's preconditions compiled over another model's tree (internal).
+
+    What :class:`_Counter` reads of an engine (per-leaf reads and writes,
+    initial and goal facts, precedences and their rules), without building a
+    :class:`~templan.domain.Domain` for the model: a teaching session counts
+    thousands of models of one domain (:func:`count_tree`).
+    """
+
+    __slots__ = (
+        "add",
+        "dele",
+        "goal",
+        "initial",
+        "prec",
+        "req",
+        "rules",
+        "shared_counts",
+        "tree",
+    )
+
+    def __init__(self, base: _Engine, tree: Tree, shared: _SharedCounts | None):
+        from .rules import normalise
+
+        where = base.tree.index
+        at = [where[name] for name in tree.names]
+        req, add, dele = base.req, base.add, base.dele
+        self.tree = tree
+        self.req = [req[i] for i in at]
+        self.add = [add[i] for i in at]
+        self.dele = [dele[i] for i in at]
+        self.goal, self.initial = base.goal, base.initial
+        index, names = tree.index, base.names
+        self.prec = [(index[names[a]], index[names[b]]) for a, b in base.prec]
+        self.rules = normalise(tree, self.prec)
+        self.shared_counts = shared
+
+
+def count_tree(base: _Engine, tree: Tree, shared: _SharedCounts | None = None) -> int:
+    """The valid plans of `base`'s preconditions over the model `tree` (same actions).
+
+    The same number as counting a domain made of `base`'s preconditions and
+    the model, without making it; with `shared`, the subtrees' transfers
+    are shared with every other model counted with it.  Preconditions
+    without state are counted by their rules (:func:`~templan.domain.rules.count_orders`).
+    """
+    from .rules import count_orders
+
+    eng = _Compiled(base, tree, shared)
+    if eng.rules.zero:
+        return 0
+    if not base.has_state:  # as _Engine.count: the block search only for big u-groups alike
+        children = tree.children
+        big = [v for v in eng.rules.u_preds if len(children[v]) > _BIG_U]  # type: ignore[arg-type]
+        if not big:
+            return count_orders(tree, eng.rules)
+        counter = _Counter(eng)  # type: ignore[arg-type]
+        if not any(counter.symmetric(v) for v in big):
+            return count_orders(tree, eng.rules)
+        return counter.count()
+    return _Counter(eng).count()  # type: ignore[arg-type]
+
+
 class _Counter:
     """The structural counter of one domain (internal); memos live as long as it does."""
 
@@ -366,6 +477,15 @@ class _Counter:
         self._seq_masks: dict[tuple[int, int], list[int]] = {}
         self._sig: list[int] | None = None
         self._leaf_sig: dict[int, tuple] = {}
+        # Transfers shared with the counters of other models (see _SharedCounts).
+        self.shared: _SharedCounts | None = None
+        self._canon: list[int] | None = None
+        shared = eng.shared_counts
+        if shared is not None and not self.impossible:
+            names = tree.names
+            facts = tuple(sorted((names[x], rq[x], ad[x], de[x]) for x in range(n)))
+            if shared.attach((self.dyn, self.goal, self.initial, facts)):
+                self.shared = shared
 
     # -- transfers --------------------------------------------------------------------
     def _transfer(self, c: int, facts: int) -> Value | Key:
@@ -980,6 +1100,48 @@ class _Counter:
             self._sig = sig
         return self._sig
 
+    def _canonical(self) -> list[int]:
+        """Every node's name in the shared store (the same subtree, the same name)."""
+        if self._canon is None:
+            shared = self.shared
+            assert shared is not None
+            intern = shared.intern
+            tree, rules = self.tree, self.rules
+            kind, children, names = tree.kind, tree.children, tree.names
+            canon = [0] * len(kind)
+            for x in range(self.n):
+                key: tuple[Any, ...] = ("L", names[x])
+                got = intern.get(key)
+                if got is None:
+                    got = intern[key] = len(intern)
+                canon[x] = got
+            for v in tree.postorder():
+                kids = children[v]
+                assert kids is not None
+                edges = rules.edges.get(v)
+                key = (
+                    kind[v],
+                    rules.rdir[v],
+                    tuple(sorted(edges)) if edges else (),
+                    tuple(canon[c] for c in kids),
+                )
+                got = intern.get(key)
+                if got is None:
+                    got = intern[key] = len(intern)
+                canon[v] = got
+            self._canon = canon
+        return self._canon
+
+    def _shared_key(self, key: Key) -> Key | None:
+        """`key` in the shared store's terms (None: a state kept by this counter only)."""
+        tag = key[0]
+        if tag == "C":
+            return None  # a u-group component's inner state
+        canon = self._canonical()
+        if tag == "S":
+            return ("S", canon[key[1]], key[2], key[3], key[4])
+        return (tag, canon[key[1]], key[2])
+
     # -- the driver -----------------------------------------------------------------------
     def value(self, key: Key, budget: Budget | None) -> Value:
         """Evaluate the state `key` (memoised), on an explicit stack."""
@@ -987,6 +1149,18 @@ class _Counter:
         got = memo.get(key)
         if got is not None:
             return got
+        shared = self.shared
+        canon: list[int] = []
+        store: dict[Key, Value] = {}
+        if shared is not None:  # look-ups in the store of other models' transfers
+            canon = self._canonical()
+            store = shared.values
+            skey = self._shared_key(key)
+            if skey is not None:
+                got = store.get(skey)
+                if got is not None:
+                    memo[key] = got
+                    return got
         self.budget = budget
         stack: list[tuple[Key, _Gen]] = [(key, self._gen(key))]
         send: Value | None = None
@@ -1000,6 +1174,12 @@ class _Counter:
                 stack.pop()
                 if partial is None:
                     memo[top_key] = result
+                    if shared is not None and top_key[0] != "C":
+                        if top_key[0] == "S":
+                            skey = ("S", canon[top_key[1]], *top_key[2:])
+                        else:
+                            skey = (top_key[0], canon[top_key[1]], top_key[2])
+                        shared.put(skey, result)
                 else:
                     partial[top_key] = result
                 if not stack:
@@ -1010,6 +1190,14 @@ class _Counter:
                 send = result
                 continue
             got = memo.get(request)
+            if got is None and shared is not None and request[0] != "C":
+                if request[0] == "S":
+                    skey = ("S", canon[request[1]], *request[2:])
+                else:
+                    skey = (request[0], canon[request[1]], request[2])
+                got = store.get(skey)
+                if got is not None:
+                    memo[request] = got
             if got is None and partial is not None:
                 got = partial.get(request, {})
             if got is not None:

@@ -39,7 +39,7 @@ from .rules import BACKWARD, BOTH, FORWARD, count_linear_extensions, linear_exte
 if TYPE_CHECKING:  # pragma: no cover
     from .best import _Best
     from .core import Domain
-    from .counting import _Counter
+    from .counting import _Counter, _SharedCounts
 
 __all__ = ["Planner"]
 
@@ -118,6 +118,8 @@ class _Engine:
         self.live: dict[int, bool] = {}
         self.counts: dict[int, int] = {}
         self._counter: _Counter | None = None
+        # Transfers shared with the engines of other models (counting._SharedCounts).
+        self.shared_counts: _SharedCounts | None = None
         self._big_u: bool | None = None
         self._best: _Best | None = None
         self._le_memo: dict[int, dict[int, int]] = {}
