@@ -46,6 +46,7 @@ drawn from ``--seed`` (independent checks: another seed).
 from __future__ import annotations
 
 import argparse
+import gc
 import random
 import statistics
 import sys
@@ -67,7 +68,7 @@ from templan.experiment import lazy_sample
 from templan.experiment import run as chapter5
 
 from harness import machine, write_csv
-from random_models import random_tem, tree_shape
+from random_models import chain_tem, random_tem, tree_shape
 
 TESTER = HERE.parent / "templan" / "data" / "tester_demos.txt"
 DOMAINS = HERE.parent / "domains"
@@ -86,16 +87,20 @@ class Person:
         *,
         domain: Any = None,
         wrong_at: int | None = None,
+        uniform: bool = False,
     ):
         self.target = target
         self.rng = rng
         self.domain = domain
         self.free = None if domain is None else _free(domain)
         self.wrong_at = wrong_at
+        self.uniform = uniform
 
     def demo(self) -> tuple[str, ...]:
         if self.domain is not None:
             return tuple(self.domain.sample(self.rng))
+        if self.uniform:
+            return self.target.sample(self.rng)
         return lazy_sample(self.target, self.rng)
 
     def judge(self, number: int, plan: Sequence[str]) -> bool:
@@ -140,11 +145,16 @@ def teach(
     return session
 
 
-def passive_demos(target: TEM, rng: random.Random, cap: int = 100_000) -> int:
-    """Chapter 5: demos drawn by lazy traversal until the learned model equals `target`."""
+def passive_demos(
+    target: TEM, rng: random.Random, cap: int = 100_000, *, uniform: bool = False
+) -> int:
+    """Chapter 5: demos drawn until the learned model equals `target`.
+
+    By lazy traversal, or uniformly from the plans with `uniform`.
+    """
     model = TEM()
     for count in range(1, cap + 1):
-        model.add(lazy_sample(target, rng))
+        model.add(target.sample(rng) if uniform else lazy_sample(target, rng))
         if model == target:
             return count
     raise RuntimeError("the protocol did not converge")  # pragma: no cover
@@ -615,6 +625,348 @@ def section_breakdown(args: argparse.Namespace) -> None:
     )
 
 
+# -- (families) other shapes of target ------------------------------------------------------
+def _names(n: int) -> list[str]:
+    return [f"a{i}" for i in range(n)]
+
+
+def _alternating(n: int) -> TEM:
+    """``<a0 a1 {a2 a3 <a4 a5 ...>}>``: three children per group, kinds alternate, depth ~n/2."""
+    names = _names(n)
+    head, tail, i, level = [], [], 0, 0
+    while n - i > 3:
+        opening, closing = ("<", ">") if level % 2 == 0 else ("{", "}")
+        head.append(f"{opening}{names[i]} {names[i + 1]}")
+        tail.append(closing)
+        i += 2
+        level += 1
+    opening, closing = ("<", ">") if level % 2 == 0 else ("{", "}")
+    text = " ".join(head + [opening + " ".join(names[i:]) + closing]) + "".join(reversed(tail))
+    return parse(text)
+
+
+def _family_target(family: str, n: int, rng: random.Random) -> TEM:
+    if family == "u-flat":
+        return parse("[" + " ".join(_names(n)) + "]")
+    if family == "r-flat":
+        return parse("{" + " ".join(_names(n)) + "}")
+    if family == "s-flat":
+        return parse("<" + " ".join(_names(n)) + ">")
+    if family == "alternating":
+        return _alternating(n)
+    if family == "chain2":
+        return chain_tem(n, "s")
+    if family == "binary":
+        return random_tem(n, fanout=(2, 2), rng=rng)
+    if family == "generator":
+        return random_tem(n, rng=rng)
+    raise ValueError(family)  # pragma: no cover
+
+
+#: The target families of ``--sections families`` (TESTER is added as its own family).
+FAMILIES = ("u-flat", "r-flat", "s-flat", "alternating", "chain2", "binary", "generator")
+
+
+class _Audit:
+    """Checks every proposed item of a session (see :func:`section_families`)."""
+
+    def __init__(self, session: TeachingSession, actions: set[str], sample: int):
+        self.session = session
+        self.actions = actions
+        # the "ruled out already" rule: on the first 300 questions, then every sample-th
+        self.sample = sample
+        self.asked: set[tuple[str, ...]] = set()
+        self.bad = 0
+        self.checked = 0
+        self.reasons: list[str] = []
+
+    def __call__(self, item: Any) -> None:
+        session, plan = self.session, tuple(item.plan)
+        model = session._model  # the current model, not a copy
+        problems = []
+        if len(plan) != len(self.actions) or set(plan) != self.actions:
+            problems.append("not a plan of every action once")
+        elif item.kind in ("reverse", "reorder", "split"):
+            if model.accepts(plan):
+                problems.append("the model accepts it already")
+            if plan in self.asked:
+                problems.append("asked before")
+            if item.number <= 300 or item.number % self.sample == 0:
+                self.checked += 1
+                above = model.copy()
+                above.add(plan)
+                if any(above.accepts(r) for r in session.rejected):
+                    problems.append("ruled out by an earlier 'no'")
+        elif item.kind == "confirm" and not model.accepts(plan):
+            problems.append("a confirming plan the model rejects")
+        self.asked.add(plan)
+        if problems:
+            self.bad += 1
+            if len(self.reasons) < 3:
+                self.reasons.append(f"question {item.number}: {', '.join(problems)}")
+
+
+def _family_session(
+    target: TEM, person: Person, first: Sequence[str], cap: int, audit_sample: int
+) -> tuple[TeachingSession, _Audit, list[float], list[float], float, float]:
+    """Run one session: CPU seconds of every question and demo step, and the session's.
+
+    CPU time (``time.process_time``), as the machine is shared: a question
+    that waits for the processor is not slower.  The garbage collector's
+    pauses (``gc.callbacks``) are left out of each question and reported
+    apart (the largest one): a full collection walks every object of the
+    process, whatever the question.
+    """
+    clock = time.process_time
+    collected = [0.0]  # CPU seconds in the garbage collector, so far
+    began = [0.0]
+
+    def on_gc(phase: str, info: dict[str, int]) -> None:
+        if phase == "start":
+            began[0] = clock()
+        else:
+            collected[0] += clock() - began[0]
+
+    gc.callbacks.append(on_gc)
+    try:
+        return _timed_session(target, person, first, cap, audit_sample, clock, collected)
+    finally:
+        gc.callbacks.remove(on_gc)
+
+
+def _timed_session(
+    target: TEM,
+    person: Person,
+    first: Sequence[str],
+    cap: int,
+    audit_sample: int,
+    clock: Callable[[], float],
+    collected: list[float],
+) -> tuple[TeachingSession, _Audit, list[float], list[float], float, float]:
+    t_start = clock()
+    session = TeachingSession(first, ask_for_demos=True, verify=True)
+    audit = _Audit(session, set(target.actions), audit_sample)
+    q_times: list[float] = []
+    d_times: list[float] = []
+    audited = 0.0
+    gc_max = 0.0
+    while session.questions_asked < cap:
+        t0, g0 = clock(), collected[0]
+        item = session.propose()
+        if item is None:
+            break
+        if isinstance(item, DemoRequest):
+            session.add_demo(person.demo())
+            d_times.append(clock() - t0 - (collected[0] - g0))
+            continue
+        t1 = clock()
+        audit(item)  # not timed
+        t2, g2 = clock(), collected[0]
+        audited += t2 - t1
+        session.answer(person.judge(item.number, item.plan))
+        in_gc = (g2 - g0) + (collected[0] - g2)  # the collector's pauses, apart
+        gc_max = max(gc_max, in_gc)
+        q_times.append((t1 - t0) + (clock() - t2) - in_gc)
+    return session, audit, q_times, d_times, clock() - t_start - audited, gc_max
+
+
+def section_families(args: argparse.Namespace) -> None:
+    """The met claims on targets of other shapes, and two kinds of person.
+
+    Families (``--family-sizes`` actions each; TESTER is 125): a flat
+    u-group, a flat r-group, a fixed sequence (its floor is f(n) questions:
+    run to ``--family-cap`` questions only), three children per group
+    alternating s and r (depth ~n/2), the two-child chain alternating s and r
+    (``chain_tem``, depth n - 1), random models with two children per group,
+    the benchmark's generator, TESTER.  People: demos by lazy traversal, or
+    drawn uniformly (``model.sample``).  Per session: ends at exactly the
+    target; every proposed plan is a plan of every action once, a search
+    question is rejected by the model and not asked before, and (on the
+    first 300 questions and every ``--audit-every``-th after) not ruled out
+    by an earlier "no"; the slowest question (``propose()`` + ``answer()``)
+    and the slowest demo step, the median, the median over the first and
+    last tenth, in CPU time; the session's CPU seconds (without these
+    checks); cost /
+    passive (the Chapter 5 protocol with the same person,
+    ``--passive-runs`` runs).  Then ``--family-wrong`` sessions per
+    family with one wrong answer at a random question: wrong final models.
+    """
+    import templan.robust._diagnose  # noqa: F401  (loaded by the first "no": not a question's cost)
+
+    sizes = [int(x) for x in args.family_sizes.split(",")]
+    families = args.families.split(",")
+    print(
+        f"(families) sizes {sizes}, people lazy and uniform; {args.family_wrong} sessions"
+        f" with one wrong answer per family; fixed sequences capped at {args.family_cap} questions"
+    )
+    demos = [line.split() for line in TESTER.read_text().splitlines() if line.strip()]
+    tester = learn(demos)
+    header = (
+        f"  {'family':11} {'n':>4} {'depth':>5} {'person':7} {'exact':>5} {'bad':>4} {'demos':>5}"
+        f" {'answers':>7} {'cost':>6} {'passive':>7} {'ratio':>6} {'floor/p':>7} {'ms med':>6}"
+        f" {'ms max':>7} {'max@q':>6} {'early':>6} {'late':>6} {'demo ms':>7} {'gc ms':>6}"
+        f" {'cpu s':>6}"
+    )
+    print(header)
+    rows = []
+    wrong_rows: list[list[Any]] = []
+    summary: dict[str, dict[str, Any]] = {}
+    for family in families:
+        fam_id = (*FAMILIES, "TESTER").index(family)
+        cases = []
+        if family == "TESTER":
+            cases.append((125, tester))
+        else:
+            for size in sizes:
+                rng = random.Random(args.seed * 6007 + size * 13 + fam_id)
+                cases.append((size, _family_target(family, size, rng)))
+        agg = summary.setdefault(
+            family, {"exact": 0, "runs": 0, "bad": 0, "ratios": [], "worst": 0.0, "open": 0}
+        )
+        for size, target in cases:
+            depth, _ = tree_shape(target)
+            floor = size + confirmation_questions(target)
+            for uniform in (False, True):
+                who = "uniform" if uniform else "lazy"
+                rng = random.Random(args.seed * 104729 + size * 2 + uniform)
+                passive = statistics.mean(
+                    passive_demos(target, rng, uniform=uniform) for _ in range(args.passive_runs)
+                )
+                person = Person(target, rng, uniform=uniform)
+                cap = args.family_cap if family == "s-flat" else 200_000
+                session, audit, qt, dt, seconds, gc_max = _family_session(
+                    target, person, person.demo(), cap, args.audit_every
+                )
+                finished = session.questions_asked < cap
+                exact = finished and session.model == target
+                ratio = session.cost / (passive * size)
+                k = max(1, len(qt) // 10)
+                early = statistics.median(qt[:k]) if qt else 0.0
+                late = statistics.median(qt[-k:]) if qt else 0.0
+                at = qt.index(max(qt)) + 1 if qt else 0
+                agg["runs"] += 1
+                agg["exact"] += exact
+                agg["open"] += not finished
+                agg["bad"] += audit.bad
+                agg["ratios"].append(ratio)
+                agg["worst"] = max(agg["worst"], max(qt, default=0.0))
+                row = [
+                    family,
+                    size,
+                    depth,
+                    who,
+                    exact if finished else "open",
+                    audit.bad,
+                    session.demos_shown,
+                    session.questions_asked,
+                    session.cost,
+                    round(passive * size, 1),
+                    round(ratio, 3),
+                    round(floor / (passive * size), 3),
+                    round(1000 * statistics.median(qt), 3) if qt else "",
+                    round(1000 * max(qt), 3) if qt else "",
+                    at,
+                    round(1000 * early, 3),
+                    round(1000 * late, 3),
+                    round(1000 * max(dt), 3) if dt else "",
+                    round(1000 * gc_max, 3),
+                    round(seconds, 2),
+                ]
+                rows.append(row)
+                print(
+                    f"  {family:11} {size:4d} {depth:5d} {who:7} {row[4]!s:>5} {audit.bad:4d}"
+                    f" {session.demos_shown:5d} {session.questions_asked:7d} {session.cost:6d}"
+                    f" {passive * size:7.0f} {ratio:6.2f} {floor / (passive * size):7.2f}"
+                    f" {row[12]!s:>6} {row[13]!s:>7} {at:6d} {row[15]:6.2f} {row[16]:6.2f}"
+                    f" {row[17]!s:>7} {row[18]:6.1f} {seconds:6.1f}",
+                    flush=True,
+                )
+                for reason in audit.reasons:
+                    print(f"      {reason}")
+        # One wrong answer at a random question.
+        if family == "s-flat":
+            continue  # the truthful session does not end
+        wrong_end = found = 0
+        for t in range(args.family_wrong):
+            size, target = cases[t % len(cases)]
+            rng = random.Random(args.seed * 50021 + t * 7 + fam_id * 1000)
+            uniform = bool(t % 2)
+            first = target.sample(rng) if uniform else lazy_sample(target, rng)
+            state = rng.getstate()
+            truthful = teach(
+                TeachingSession(first, ask_for_demos=True), Person(target, rng, uniform=uniform)
+            )
+            at = rng.choice([q.number for q, _ in truthful.history])
+            rng.setstate(state)
+            person = Person(target, rng, wrong_at=at, uniform=uniform)
+            session = teach(TeachingSession(first, ask_for_demos=True), person, cap=200_000)
+            wrong_end += session.model != target
+            found += bool(session.conflicts)
+            wrong_rows.append(
+                [
+                    family,
+                    size,
+                    "uniform" if uniform else "lazy",
+                    at,
+                    session.questions_asked,
+                    session.cost,
+                    len(session.conflicts),
+                    session.model == target,
+                ]
+            )
+        agg["wrong"] = (wrong_end, args.family_wrong, found)
+        print(
+            f"  {family}: one wrong answer, {args.family_wrong} sessions: {wrong_end} end at a"
+            f" wrong model (a Conflict found in {found})",
+            flush=True,
+        )
+    print("  summary per family:")
+    for family, agg in summary.items():
+        ratios = agg["ratios"]
+        wrong = agg.get("wrong")
+        wrong_text = (
+            f"one wrong answer: {wrong[0]} of {wrong[1]} wrong (Conflict found in {wrong[2]})"
+            if wrong
+            else "one wrong answer: not run"
+        )
+        print(
+            f"    {family:11} exact {agg['exact']}/{agg['runs']} (open at the cap {agg['open']});"
+            f" bad questions {agg['bad']}; slowest question {1000 * agg['worst']:.1f} ms CPU;"
+            f" cost/passive median {statistics.median(ratios):.2f}; {wrong_text}"
+        )
+    write_csv(
+        "active_families",
+        [
+            "family",
+            "n",
+            "depth",
+            "person",
+            "exact",
+            "bad_questions",
+            "demos",
+            "answers",
+            "cost",
+            "passive_cost",
+            "ratio",
+            "floor_over_passive",
+            "ms_median",
+            "ms_max",
+            "max_at_question",
+            "ms_early",
+            "ms_late",
+            "demo_ms_max",
+            "gc_ms_max",
+            "cpu_seconds",
+        ],
+        rows,
+    )
+    write_csv(
+        "active_families_wrong",
+        ["family", "n", "person", "wrong_at", "answers", "cost", "conflicts", "exact"],
+        wrong_rows,
+    )
+
+
 SECTIONS: dict[str, Callable[[argparse.Namespace], Any]] = {
     "tester": section_tester,
     "random": section_random,
@@ -622,6 +974,7 @@ SECTIONS: dict[str, Callable[[argparse.Namespace], Any]] = {
     "domain": section_domain,
     "ceiling": section_ceiling,
     "breakdown": section_breakdown,
+    "families": section_families,
 }
 
 
@@ -630,7 +983,7 @@ def main() -> None:
     parser.add_argument(
         "--sections",
         default="tester,random,wrong,domain",
-        help="which sections to run (or ceiling, breakdown)",
+        help="which sections to run (or ceiling, breakdown, families)",
     )
     parser.add_argument("--seed", type=int, default=19, help="seed of the targets and people")
     parser.add_argument("--tester-runs", type=int, default=20, help="TESTER sessions")
@@ -644,6 +997,17 @@ def main() -> None:
     parser.add_argument("--ceiling", type=int, default=12, help="random targets of the ceiling")
     parser.add_argument("--ceiling-size", type=int, default=60, help="their size")
     parser.add_argument("--breakdown", type=int, default=10, help="breakdown targets per size")
+    parser.add_argument(
+        "--families",
+        default=",".join((*FAMILIES, "TESTER")),
+        help="target families of the families section",
+    )
+    parser.add_argument("--family-sizes", default="20,40,60,80,100,125", help="their sizes")
+    parser.add_argument("--family-cap", type=int, default=3000, help="questions, fixed sequences")
+    parser.add_argument("--family-wrong", type=int, default=20, help="wrong-answer sessions")
+    parser.add_argument(
+        "--audit-every", type=int, default=25, help="ruled-out check after question 300: every k-th"
+    )
     args = parser.parse_args()
     print(machine())
     for name in args.sections.split(","):

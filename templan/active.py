@@ -392,20 +392,25 @@ def _s_group_candidates(v: int, k: int) -> Iterator[tuple[float, _Candidate]]:
     The key is minus the log of the prior of the run and of the cutting
     (see the notes above :data:`_P_WHOLE`); runs of the same length share
     their cuttings' order, and every place of a run comes at once.  Lazy:
-    O(k) to start, then O(L) per candidate.
+    O(k) to start (the first cutting of every length is its one-child
+    blocks, whose key is known; a length's cuttings are listed only once
+    it comes up), then O(L) per candidate.
     """
     log_z = _log_z(k)
-    heap: list[tuple[float, int, Iterator[tuple[float, tuple[int, ...]]], float, tuple[int, ...]]]
+    heap: list[
+        tuple[float, int, Iterator[tuple[float, tuple[int, ...]]] | None, float, tuple[int, ...]]
+    ]
     heap = []
     for L in range(2, k + 1):
-        stream = _cuttings(L, log_z[L])
-        first = next(stream, None)
-        if first is not None:
-            run = _run_key(L, k)
-            heap.append((run + first[0], L, stream, run, first[1]))
+        run = _run_key(L, k)
+        heap.append((run + (L * _C1 + log_z[L]), L, None, run, ()))
     heapq.heapify(heap)
     while heap:
         key, L, stream, run, cuts = heap[0]
+        if stream is None:  # the one-child blocks of a run of L, the first of its cuttings
+            cuts = tuple(range(1, L))
+            stream = _cuttings(L, log_z[L])
+            next(stream)
         for a in range(k - L + 1):
             yield key, ("A", v, a, a + L - 1, cuts)
         nxt = next(stream, None)
@@ -597,10 +602,13 @@ class _Index:
 
     __slots__ = (
         "broken",
+        "broken_at",
         "broken_of",
+        "broken_wide",
         "by_boundary",
         "by_cuts",
         "by_extent",
+        "exact",
         "extent",
         "loose",
         "non_flip",
@@ -619,6 +627,11 @@ class _Index:
         self.by_boundary: dict[int, list[int]] = {}
         self.broken: dict[frozenset[tuple[int, int]], list[int]] = {}
         self.broken_of: dict[int, frozenset[tuple[int, int]]] = {}
+        # The plans of `broken` again: the block reversals by their extent, and
+        # the others with those whose extent covers the hull of their broken groups.
+        self.broken_at: dict[tuple[frozenset[tuple[int, int]], int, int], list[int]] = {}
+        self.broken_wide: dict[frozenset[tuple[int, int]], list[int]] = {}
+        self.exact: list[bool] = []
         self.spans_of: dict[tuple[int, int], set[int]] = {}
         self.loose: list[int] = []  # plans that are not block reversals of the reference
 
@@ -638,6 +651,7 @@ class _Index:
         self.extent.append((moved[0], moved[-1]) if moved else (0, -1))
         nf = {b for b in range(1, n) if pos[b] < pos[b - 1] and not flips[b]}
         self.non_flip.append(nf)
+        self.exact.append(exact)
         if not exact:
             self.loose.append(i)
         for b in nf:
@@ -664,14 +678,23 @@ class _Index:
         key = frozenset((tree.start[v], tree.end[v]) for v in broken_nodes(tree, self.pos[i]))
         self.broken_of[i] = key
         self.broken.setdefault(key, []).append(i)
+        self._sub_bucket(i, key).append(i)
         for span in key:
             self.spans_of.setdefault(span, set()).add(i)
 
+    def _sub_bucket(self, i: int, key: frozenset[tuple[int, int]]) -> list[int]:
+        """`i`'s list in :attr:`broken_at` (by extent) or :attr:`broken_wide`."""
+        lo, hi = self.extent[i]
+        if self.exact[i] and key:
+            if not (lo <= min(s for s, _ in key) and max(e for _, e in key) <= hi):
+                return self.broken_at.setdefault((key, lo, hi), [])
+        return self.broken_wide.setdefault(key, [])
+
     def _drop_empty(self, i: int) -> None:
         key = self.broken_of.pop(i)
-        bucket = self.broken.get(key)
-        if bucket is not None and i in bucket:
-            bucket.remove(i)
+        for bucket in (self.broken.get(key), self._sub_bucket(i, key)):
+            if bucket is not None and i in bucket:
+                bucket.remove(i)
         for span in key:
             self.spans_of.get(span, set()).discard(i)
 
@@ -710,6 +733,18 @@ class _Index:
 
     def breaking(self, spans: frozenset[tuple[int, int]]) -> list[int]:
         return self.broken.get(spans, [])
+
+    def breaking_run(self, span: tuple[int, int], run: tuple[int, int]) -> list[int]:
+        """The plans that break only the group of `span` and could reverse its `run` alone.
+
+        A block reversal of the reference in the cover that reverses the
+        run of children `run` of an r-group on its own either moves exactly
+        the run (the group kept its way round) or turns the whole group
+        round (its extent covers `span`); any other plan may lie there too.
+        O(1) plus the size of the answer.
+        """
+        key = frozenset({span})
+        return self.broken_at.get((key, *run), []) + self.broken_wide.get(key, [])
 
 
 class _Stream:
@@ -832,8 +867,48 @@ def _search_profile(k: int) -> tuple[list[float], list[float]]:
     sum of ``i * p_i`` over them (i counted from 1), where ``p_i`` is the
     prior of the i-th cutting, ``exp(-key)`` (the keys of
     :func:`_s_group_candidates` are minus the log of a distribution over
-    the cuttings).  At most :data:`_PROFILE_CAP` cuttings: O(that * k).
+    the cuttings).  At most :data:`_PROFILE_CAP` cuttings.
+
+    The cuttings are not listed: only their keys matter, and the keys
+    come in classes, one per run length L and numbers (j, t) of blocks of
+    two or more children and of children in them (see :func:`_cuttings`),
+    each class holding ``C(t-j-1, j-1) * C(L-t+j, j)`` cuttings at each of
+    the ``k - L + 1`` places of the run.  Classes are merged in key order
+    as :func:`_s_group_candidates` does, so the sums are the same, in
+    O(_PROFILE_CAP + classes used * log k) instead of O(_PROFILE_CAP * k).
     """
+    log_z = _log_z(k)
+    # heap of (key, L, j, t): per L, its classes cheapest first, as _cuttings pops them
+    heap: list[tuple[float, int, int, int]] = []
+    for L in range(2, k + 1):
+        heap.append((_run_key(L, k) + (L * _C1 + log_z[L]), L, 0, 0))
+    heapq.heapify(heap)
+    mass = [0.0]
+    rank = [0.0]
+    i = 0
+    while heap and i < _PROFILE_CAP:
+        key, L, j, t = heapq.heappop(heap)
+        base = L * _C1 + log_z[L]
+        run = _run_key(L, k)
+        if t == 2 * j and 2 * (j + 1) <= L:
+            extra = _DELTA_A * (j + 1) + _DELTA_B * 2 * (j + 1)
+            heapq.heappush(heap, (run + (base + extra), L, j + 1, 2 * (j + 1)))
+        if j >= 1 and t + 1 <= L:
+            extra = _DELTA_A * j + _DELTA_B * (t + 1)
+            heapq.heappush(heap, (run + (base + extra), L, j, t + 1))
+        if j + L - t < 2:
+            continue  # a single block is no cutting
+        count = math.comb(L - t + j, j) * (math.comb(t - j - 1, j - 1) if j else 1)
+        p = math.exp(-key)
+        for _ in range(min(count * (k - L + 1), _PROFILE_CAP - i)):
+            i += 1
+            mass.append(mass[-1] + p)
+            rank.append(rank[-1] + i * p)
+    return mass, rank
+
+
+def _search_profile_by_listing(k: int) -> tuple[list[float], list[float]]:
+    """:func:`_search_profile` by listing the cuttings (the reference of the tests)."""
     mass = [0.0]
     rank = [0.0]
     for i, (key, _) in enumerate(_s_group_candidates(0, k), start=1):
@@ -1595,7 +1670,8 @@ class TeachingSession:
             suspects = self._index.with_cuts(cuts, (lo, hi) if exact else None)
         elif typ == "B":
             v = witness.cand[1]
-            suspects = self._index.breaking(frozenset({(tree.start[v], tree.end[v])}))
+            run = (witness.blocks[0][0], witness.blocks[-1][1])
+            suspects = self._index.breaking_run((tree.start[v], tree.end[v]), run)
         else:
             w = witness.cand[1]
             p = tree.parent[w]
@@ -2588,12 +2664,19 @@ def _question(tree: Tree, witness: _Witness, number: int) -> Question:
     order = witness.order(n)
     names = tree.names
     plan = tuple(names[i] for i in order)
-    typ, v, a, b, _ = witness.cand
+    typ, v, a, b, cuts = witness.cand
     blocks = witness.blocks
-    parts = tuple(
-        _text(tree, x, y, _block_nodes(tree, v if typ != "C" else tree.parent[v], x, y))
-        for x, y in blocks
-    )
+    if typ == "C":
+        parts = tuple(
+            _text(tree, x, y, _block_nodes(tree, tree.parent[v], x, y)) for x, y in blocks
+        )
+    else:  # each block is a run of v's children: O(size of the run), not O(k) per block
+        kids = tree.children[v]
+        assert kids is not None
+        edges = (0, *cuts, b - a + 1)
+        parts = tuple(
+            _text(tree, x, y, kids[a + i : a + j]) for (x, y), i, j in zip(blocks, edges, edges[1:])
+        )
     moved = tuple(reversed(parts))
     span = (blocks[0][0], blocks[-1][1])
     kids = tree.children[v]

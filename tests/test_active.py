@@ -153,6 +153,39 @@ def test_the_cuttings_of_a_run_are_a_probability_distribution(run: int) -> None:
     assert math.exp(log_z[run]) == pytest.approx(z)
 
 
+@pytest.mark.parametrize("k", [*range(2, 16), 23, 40, 125])
+def test_the_search_profile_by_classes_equals_listing_the_cuttings(k: int) -> None:
+    """The demo choice's prefix sums, from classes of cuttings, are those of the list."""
+    from templan.active import _PROFILE_CAP, _search_profile, _search_profile_by_listing
+
+    mass, rank = _search_profile(k)
+    assert (mass, rank) == _search_profile_by_listing(k)
+    assert (
+        len(mass)
+        == min(_PROFILE_CAP, sum((k - L + 1) * (2 ** (L - 1) - 1) for L in range(2, k + 1))) + 1
+    )
+
+
+def test_a_long_first_demo_starts_in_memory_linear_in_its_length() -> None:
+    """A 5,000-action demo: the session starts and asks without listing a cutting per length.
+
+    Listing the first cutting of every run length up front held sum(L) =
+    12.5 million cut offsets here (about 14 GB for the studio's 20,000).
+    """
+    import tracemalloc
+
+    names = [f"a{i}" for i in range(5000)]
+    tracemalloc.start()
+    try:
+        session = TeachingSession(names, ask_for_demos=True)
+        first = session.propose()
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert first is not None
+    assert peak < 30_000_000
+
+
 # -- sessions against hidden targets ---------------------------------------------------
 @given(models(max_actions=9), st.integers(0, 2**32 - 1))
 def test_a_session_ends_at_any_hidden_target(nested: object, seed: int) -> None:
@@ -368,6 +401,62 @@ def test_a_question_checks_a_few_earlier_answers_not_all(tester_demos: list[list
         session.answer(tester.accepts(q.plan))
     assert len(session.rejected) > 1000
     assert max(sizes) <= 40 and sum(sizes) / len(sizes) < 2
+
+
+def test_a_flat_r_group_checks_a_few_earlier_answers_not_all() -> None:
+    """Reversing runs of a 30-child r-group: each question looks at a few earlier "no"s.
+
+    Every such plan breaks the same group, so a bucket by broken group alone
+    holds every earlier answer (a question then cost O(answers * n)); by the
+    run the plan moves, it holds the plans about the same run.
+    """
+    names = [f"a{i}" for i in range(30)]
+    target = parse("{" + " ".join(names) + "}")
+    session = TeachingSession(learn([names, names[::-1]]), verify=False)
+    sizes = []
+    original = session._suspects
+    session._suspects = lambda w: (sizes.append(len(out := original(w))), out)[1]  # type: ignore[method-assign]
+    while (q := session.propose()) is not None:
+        session.answer(target.accepts(q.plan))
+    assert session.model == target
+    assert len(session.rejected) == confirmation_questions(target) == 434
+    assert max(sizes) <= 2
+
+
+@settings(max_examples=60, deadline=None)
+@given(models(min_actions=3, max_actions=9), st.integers(0, 2**32 - 1), st.booleans())
+def test_the_look_ups_find_every_earlier_no_in_a_cover(
+    nested: object, seed: int, wrong: bool
+) -> None:
+    """Every plan answered invalid that lies in a question's cover is among its suspects.
+
+    The reference scans every answer.  With one wrong answer the checks also
+    file plans that are not block reversals of the first demo.
+    """
+    target = parse(ref_text(nested))
+    rng = random.Random(seed)
+    session = TeachingSession(list(target.sample(rng)), ask_for_demos=True)
+    original = session._suspects
+    looked = []
+
+    def suspects(witness: object) -> list[int]:
+        out = original(witness)  # type: ignore[arg-type]
+        tree = session._tree
+        cover = session._model.copy()
+        cover.add(tuple(tree.names[i] for i in witness.order(tree.n)))  # type: ignore[attr-defined]
+        lying = {i for i, r in enumerate(session._index.rplans) if cover.accepts(r)}
+        assert lying <= set(out), (str(session._model), witness.cand)  # type: ignore[attr-defined]
+        looked.append(len(lying))
+        return out
+
+    session._suspects = suspects  # type: ignore[method-assign]
+    wrong_at = rng.randint(1, 20) if wrong else 0
+    while (item := session.propose()) is not None:
+        if isinstance(item, DemoRequest):
+            session.add_demo(target.sample(rng))
+            continue
+        session.answer(target.accepts(item.plan) != (item.number == wrong_at))
+    assert session.model == target or wrong
 
 
 # -- questions in words -----------------------------------------------------------------
