@@ -150,7 +150,8 @@ def main(argv: list[str] | None = None) -> None:
             cases.append((f"random_{size}_s{seed}", domain, tuple(domain.sample(rng))))
     print(f"machine: {machine()}")
     print(
-        f"  {'task':20} {'n':>3} {'q':>4} | {'alone s':>8} {'shared s':>8} {'ratio':>5} |"
+        f"  {'task':20} {'n':>3} {'questions':>9} |"
+        f" {'alone s':>8} {'shared s':>8} {'ratio':>5} |"
         f" {'slowest':>7} {'->':>7} | {'final':>7} {'->':>7} | {'counts':>7} {'->':>7} | same"
     )
     rows = []
@@ -171,7 +172,8 @@ def main(argv: list[str] | None = None) -> None:
         ratio = old["seconds"] / max(new["seconds"], 1e-9)
         more = ">" if old["capped"] else " "
         print(
-            f"  {name:20} {len(domain.actions):3d} {len(new['answers']):4d} |"
+            f"  {name:20} {len(domain.actions):3d}"
+            f" {len(old['answers']):4d}/{len(new['answers']):<4d} |"
             f" {more}{old['seconds']:7.2f} {'>' if new['capped'] else ' '}{new['seconds']:7.2f}"
             f" {more}{ratio:4.1f} |"
             f" {old['slowest']:7.2f} {new['slowest']:7.2f} |"
@@ -183,6 +185,7 @@ def main(argv: list[str] | None = None) -> None:
             [
                 name,
                 len(domain.actions),
+                len(old["answers"]),
                 len(new["answers"]),
                 (">" if old["capped"] else "") + str(round(old["seconds"], 3)),
                 (">" if new["capped"] else "") + str(round(new["seconds"], 3)),
@@ -200,7 +203,8 @@ def main(argv: list[str] | None = None) -> None:
         [
             "task",
             "n",
-            "questions",
+            "questions_alone",
+            "questions_shared",
             "cpu_alone",
             "cpu_shared",
             "slowest_alone",
