@@ -905,6 +905,65 @@ def test_clean_demos_of_random_models_are_not_set_aside(seed: int, k: int) -> No
     assert diagnose_demos(demos, max_outliers=1).suspects == ()
 
 
+def lazy_plan(model: templan.TEM, rng: random.Random) -> list[str]:
+    """A plan by lazy traversal: uniform among the valid next actions at every step."""
+    ex = model.executor()
+    while not ex.done:
+        ex.step(rng.choice(ex.valid_next()))
+    return list(ex.prefix)
+
+
+def flat_u_model(rng: random.Random) -> templan.TEM:
+    """One u-group of 6..12 children: single actions, s- or r-groups of 2 or 3."""
+    sizes = [rng.choice((1, 1, 2, 3)) for _ in range(rng.randint(6, 12))]
+    names = [f"a{i}" for i in range(sum(sizes))]
+    rng.shuffle(names)
+    parts, i = [], 0
+    for size in sizes:
+        leaves = " ".join(names[i : i + size])
+        i += size
+        parts.append(leaves if size == 1 else ("<%s>" if rng.random() < 0.5 else "{%s}") % leaves)
+    return parse("[" + " ".join(parts) + "]")
+
+
+def test_gap_chance_resolves_its_level_and_not_beyond_its_simulations() -> None:
+    """Enough draws to resolve the level asked for (a gap no clean set shows gets
+    1 / (draws + 1)); a gap that one simulated u-group shows half of is not given
+    a chance below 1 / (its simulations + 1), since its tail was not simulated."""
+    from templan.robust._diagnose import _pool_gap, _u_pool, gap_chance
+
+    pairs = parse("<{a b} {c d} {e f} {g h}>")._require()  # at most 4 bits between demos
+    assert gap_chance(pairs, 6, 5.0, 0.01) == pytest.approx(1 / 1001)
+    assert gap_chance(pairs, 6, 5.0, 0.0025) == pytest.approx(1 / 4001)
+    flat = parse("[a b c d e f g h i j]")._require()
+    top = _pool_gap(10, 6)
+    size = len(_u_pool(10, 6))
+    assert top > 0 and size >= 64
+    assert gap_chance(flat, 6, top, 0.0025) >= 1 / (size + 1)
+    assert gap_chance(flat, 6, 2 * top + 1, 0.0025) == pytest.approx(1 / 4001)
+
+
+def test_clean_demos_of_flat_u_groups_are_not_set_aside() -> None:
+    """Models that are one u-group of 6 to 12 children, 3 to 8 demos drawn
+    uniformly or by lazy traversal: clean demos there look like random orders, or
+    one edit away from the others' model.  The rule before the strict chance
+    level set aside a demo in 8 of the first 1,500 of these sets (the ones listed
+    first, 0.5%; 1-1.5% of the flat u-groups of bench_false_alarms.py at K = 3,
+    4, 6 and 8); one of them is set aside now (1310: five demos, a gap chance
+    of 1.5% made up for by the slip evidence), no other."""
+    before = [162, 226, 425, 953, 1198, 1247, 1310, 1448]
+    aside = []
+    for t in [*before, *range(60)]:
+        rng = random.Random(8000 + t)
+        m = flat_u_model(rng)
+        k = 3 + t % 6
+        draw = m.sample if t % 2 else lambda r: lazy_plan(m, r)  # noqa: B023
+        demos = [list(draw(rng)) for _ in range(k)]
+        if diagnose_demos(demos, max_outliers=1).suspects:
+            aside.append(t)
+    assert aside == [1310]
+
+
 def test_diagnose_clean_demos_have_no_suspect(tester_demos: list[list[str]]) -> None:
     assert diagnose_demos(tester_demos).suspects == ()
     for name, demos in thesis_examples().items():

@@ -23,15 +23,18 @@ independent per-node terms: for an r-group, 1 bit when demo ``k`` is the
 only one with its orientation; for a u-group, the widening of ``m``
 uniform arrangements by the ``k``-th (simulated once per ``(m, K)`` with a
 fixed seed and kept).  Summing independent draws of these terms gives the
-chance distribution of ``Z`` (a few hundred fixed-seed draws, so answers
-are reproducible).
+chance distribution of ``Z`` (fixed-seed draws, so answers are
+reproducible: a few hundred, more to resolve a small level).  Each u-group
+simulation has a few hundred draws, so its tail beyond them is unknown: when
+one of its draws shows half the gap or more, the chance is not put below one
+in the number of its draws.
 
 A gap is not enough: a set of demos chosen to teach (a teaching set, or
 TESTER's three demos) has one demo that carries most of the structure, and
 its gap is large too.  So the demo with the largest widening is a
 *suspect* only when it also looks like a mistake:
 
-* a random order: its gap has a chance below ``alpha``, it widens the
+* a random order: its gap has a chance below ``alpha / 4``, it widens the
   others' model by at least ``min_bits``, and by at least half as much as a
   uniformly random permutation does (a demo chosen to teach keeps most of
   the task's groups, a random one almost none);
@@ -42,15 +45,24 @@ its gap is large too.  So the demo with the largest widening is a
   name one of the ``E`` possible edits: :func:`slip_evidence`.  The demo is
   a slip when that evidence is at least ``log2(K / alpha)`` bits (any of
   the K demos could have been the one) and the demo stands out: its gap has
-  a chance below ``alpha``, or the evidence makes up for a larger chance,
+  a chance below ``alpha / 4``, or (with five demos or more) the evidence
+  makes up for a larger chance,
   ``log2(1 / chance) + evidence - log2 K >= 2 log2(1 / alpha)`` (were the
   chance uniform and ``2^evidence / K`` a likelihood ratio, clean demos
   would pass with probability at most ``alpha^2 (1 + ln(1 / alpha))``).
-  With a chance below ``alpha``, an edit that removes at least 2 bits and
-  80% of the widening, or all but the widest of the others', also makes a
-  slip.  The evidence grows with K: two neighbours traded across a group
-  boundary in one of four demos is how clean demos of a task vary, in one
-  of eleven it is a slip (a trade that widens the model by less than
+  With a chance below ``alpha / 4`` and five demos or more, an edit that
+  removes at least 2 bits and 80% of the widening, or all but the widest of
+  the others', also makes a slip.  (The levels were ``alpha`` before: a
+  test at the level 1% sets clean demos aside in about 1% of the sets where
+  the other conditions do not tell them apart, one u-group of 6 to 12
+  children for instance, where clean demos are random orders of its
+  children; ``benchmarks/bench_false_alarms.py`` measures this per model
+  family and sampler.  With four demos or fewer, the others' model is
+  learned from three or fewer and has groups by accident that a clean demo
+  breaks and one edit restores, so the evidence does not make up for a gap.)
+  The evidence grows with K: two neighbours traded across a group boundary
+  in one of four demos is how clean demos of a task vary, in one of eleven
+  it is a slip (a trade that widens the model by less than
   ``min_bits``, such as one pair reversed, is never a suspect).
 
 All ``K`` leave-one-out models cost O(K n) together: the generators of
@@ -418,8 +430,13 @@ _KEEP = 8
 #: (one tuple of K values per simulated draw; fixed seeds, so reproducible).
 _U_POOL: dict[tuple[int, int], list[tuple[float, ...]]] = {}
 
-#: Simulated draws of the gap per call (the p-value's resolution is 1/(1+_DRAWS)).
+#: Simulated draws of the gap per call (the p-value's resolution is 1/(1+_DRAWS)),
+#: at least; a smaller level gets more draws (:data:`_RESOLUTION`).
 _DRAWS = 400
+#: Draws enough that a chance just below the level is this many exceedances.
+_RESOLUTION = 10
+#: At most this many draws per call.
+_MAX_DRAWS = 8000
 
 
 def _u_pool(m: int, k_demos: int) -> list[tuple[float, ...]]:
@@ -460,14 +477,16 @@ def gap_chance(tree: Tree, k_demos: int, gap: float, alpha: float) -> float:
 
     The demos are `k_demos` plans drawn uniformly from the model of `tree`
     (see the module notes); the gap is the largest leave-one-out widening
-    minus the second largest.  Estimated from :data:`_DRAWS` fixed-seed
-    draws, stopping early once the answer is known to be at least `alpha`.
-    O(draws * (nodes + K)).
+    minus the second largest.  Estimated from fixed-seed draws, at least
+    :data:`_DRAWS` and enough to resolve `alpha` (``_RESOLUTION / alpha``,
+    at most :data:`_MAX_DRAWS`), stopping early once the answer is known to
+    be at least `alpha`.  O(draws * (nodes + K)).
     """
     if k_demos < 3 or gap <= 1e-9:
         return 1.0
     r_nodes = 0
     u_pools = []
+    floor = 0.0  # what the u-group simulations cannot resolve
     for v in tree.preorder:
         kids = tree.children[v]
         assert kids is not None
@@ -477,10 +496,13 @@ def gap_chance(tree: Tree, k_demos: int, gap: float, alpha: float) -> float:
             pool = _u_pool(len(kids), k_demos)
             if any(any(x > 1e-9 for x in vec) for vec in pool):
                 u_pools.append(pool)
+                if _pool_gap(len(kids), k_demos) >= gap / 2:
+                    floor = max(floor, 1 / (len(pool) + 1))
     single = 2.0 * k_demos / 2.0**k_demos  # one demo alone has its orientation
     rng = random.Random(1_000_003 * k_demos + 31 * r_nodes + len(u_pools))
+    draws = min(_MAX_DRAWS, max(_DRAWS, math.ceil(_RESOLUTION / alpha)))
     exceed = 0
-    for i in range(_DRAWS):
+    for i in range(draws):
         b = [0.0] * k_demos
         for _ in range(r_nodes):
             if rng.random() < single:
@@ -498,9 +520,26 @@ def gap_chance(tree: Tree, k_demos: int, gap: float, alpha: float) -> float:
                 second = x
         if first - second >= gap - 1e-9:
             exceed += 1
-            if (exceed + 1) / (_DRAWS + 1) >= alpha:
-                return (exceed + 1) / (i + 2)
-    return (exceed + 1) / (_DRAWS + 1)
+            if (exceed + 1) / (draws + 1) >= alpha:
+                return max(floor, (exceed + 1) / (i + 2))
+    return max(floor, (exceed + 1) / (draws + 1))
+
+
+#: Per (m, K): the largest gap (widest minus second widest) a draw of `_U_POOL` shows.
+_POOL_GAP: dict[tuple[int, int], float] = {}
+
+
+def _pool_gap(m: int, k_demos: int) -> float:
+    """The largest gap among the simulated draws of a u-group of `m` children."""
+    key = (m, k_demos)
+    top = _POOL_GAP.get(key)
+    if top is None:
+        top = 0.0
+        for vec in _u_pool(m, k_demos):
+            ranked = sorted(vec, reverse=True)
+            top = max(top, ranked[0] - ranked[1])
+        _POOL_GAP[key] = top
+    return top
 
 
 def _fix_text(tree: Tree, pos: Sequence[int], move: tuple[str, int, int]) -> str:
@@ -586,6 +625,10 @@ def _widenings(
 
 #: How many of the widest demos are judged against the others without them.
 _CANDIDATES = 3
+#: A gap stands out on its own when its chance is below this share of `alpha`.
+_STRICT = 0.25
+#: Evidence of a slip makes up for a larger chance of the gap with this many demos or more.
+_MADE_UP_DEMOS = 5
 
 
 def _verdicts(
@@ -617,26 +660,33 @@ def _verdicts(
     found: dict[int, tuple[float, str, float]] = {}
     floor = math.log2(k_demos / alpha)  # slip evidence needed: K demos could be the one
     both = 2 * math.log2(1 / alpha)  # the gap's and the slip's evidence together
+    strict = _STRICT * alpha  # the gap's chance alone
     for gap, k, second in gaps:
         if gap <= 1e-9:
             break
         tree, pos, bits = loo[k]
         most = slip_evidence(k_demos, tree.n, bits, 0.0)  # no edit leaves less than 0
         # the largest chance of the gap that the most evidence could make up for
-        level = max(alpha, 2.0 ** min(0.0, most - both - math.log2(k_demos)))
+        level = strict
+        if k_demos >= _MADE_UP_DEMOS:
+            level = max(strict, 2.0 ** min(0.0, most - both - math.log2(k_demos)))
         chance = gap_chance(model._require(), k_demos, gap, level)
         if chance >= level:
             continue
         after, move = _repair(tree, pos, bits)
         gain = bits - after
         evidence = slip_evidence(k_demos, tree.n, bits, after) if move is not None else -math.inf
-        if chance < alpha:
+        if chance < strict:
             random_like = bits >= _RANDOM_LIKE * _random_widening(tree)
             # one edit explains it: the evidence for a slip, or the edit removes
             # most of its widening, or all but what the others' widest shows
             one_edit = move is not None and (
                 evidence >= floor
-                or (gain >= _EDIT_BITS and (gain >= _EDIT_SHARE * bits or after <= second + 1e-9))
+                or (
+                    k_demos >= _MADE_UP_DEMOS
+                    and gain >= _EDIT_BITS
+                    and (gain >= _EDIT_SHARE * bits or after <= second + 1e-9)
+                )
             )
         else:  # a gap of some chance, made up for by strong evidence of a slip
             random_like = False
@@ -686,12 +736,13 @@ def diagnose_demos(
     larger than clean demos drawn from the model would show by chance, and
     it looks like a mistake: either like a random order (it widens the
     others' model by at least `min_bits`, at least half as much as a random
-    permutation would, with a chance of the gap below `alpha`), or like a
-    slip (one edit, a swap of two actions or a move of one, explains it:
-    :func:`slip_evidence` of at least ``log2(K / alpha)`` bits, with a
-    chance of the gap below `alpha` or made up for by the evidence; or, with
-    a chance below `alpha`, the edit removes at least 2 bits and 80% of its
-    widening, or all but the others' widest); see ``docs/robust.md``.  It
+    permutation would, with a chance of the gap below ``alpha / 4``), or
+    like a slip (one edit, a swap of two actions or a move of one, explains
+    it: :func:`slip_evidence` of at least ``log2(K / alpha)`` bits, with a
+    chance of the gap below ``alpha / 4`` or, with five demos or more, made
+    up for by the evidence; or, with five demos or more and a chance below
+    ``alpha / 4``, the edit removes at least 2 bits and 80% of its widening,
+    or all but the others' widest); see ``docs/robust.md``.  It
     is set aside, the others are judged again without it, and so on, up to
     `max_outliers` demos.  For each suspect the verdict gives that edit as
     the suggested fix.
@@ -707,7 +758,9 @@ def diagnose_demos(
         The least widening a suspect must cause (2 bits: it multiplies the
         number of plans by four or more).
     alpha : float
-        Chance level of the gap (0.01); a slip also needs ``log2(K /
+        Chance level (0.01): a gap stands out alone with a chance below
+        ``alpha / 4``, or with one below 1 and slip evidence that makes up
+        for it to ``2 log2(1 / alpha)`` bits; a slip needs ``log2(K /
         alpha)`` bits of evidence.
     share : None
         Deprecated, ignored (the test no longer uses it).
@@ -731,8 +784,9 @@ def diagnose_demos(
     Notes
     -----
     All leave-one-out models cost O(K n) together (prefix and suffix
-    combinations of the demos' generators); the chance level costs a few
-    hundred draws of O(groups + K) each, plus per-(m, K) simulations of
+    combinations of the demos' generators); the chance level costs up to
+    4,000 draws of O(groups + K) each (at ``alpha = 0.01``; a gap that is
+    not rare stops after a few), plus per-(m, K) simulations of
     u-groups kept for the process; the three widest demos are judged
     against the others without them, O(K n) each; the best edit costs
     O(n^3) for each of them whose gap the evidence could make up for, up to
