@@ -1,9 +1,10 @@
 """False alarms of ``learn(demos, outliers=1)`` on clean demos, per model family and sampler.
 
 Run ``python benchmarks/bench_false_alarms.py`` (``--quick`` for 50 sets per
-cell instead of 200, ``--seed S`` for fresh draws, 0 the published ones,
-``--families a,b`` for some families only, ``--dump PATH`` to write every set
-that had a demo set aside, one JSON line each).  Writes
+cell instead of 200, a quarter of that for the TESTER families of 125
+actions; ``--seed S`` for fresh draws, 0 the published ones; ``--families
+a,b`` for some families only; ``--dump PATH`` to write every set that had a
+demo set aside, one JSON line each).  Writes
 ``benchmarks/results/robust_false_alarms.csv`` and prints, per family and
 sampler, how many clean sets of K = 2..10 demos had a demo set aside
 (``diagnose_demos(demos, max_outliers=1)``, what ``learn(demos, outliers=1)``
@@ -150,11 +151,13 @@ def run(
     rows = []
     out = dump.open("w") if dump is not None else None
     try:
-        for fi, family in enumerate(families):
+        for family in families:
+            fi = list(FAMILIES).index(family)  # the same draws as in a run of every family
             for si, sampler in enumerate(SAMPLERS):
+                sets = max(10, trials // 4) if family.startswith("tester") else trials
                 for k in KS:
                     aside = 0
-                    for t in range(trials):
+                    for t in range(sets):
                         rng = random.Random(
                             ((seed * 101 + fi) * 7 + si) * 1_000_003 + 10_007 * k + t
                         )
@@ -176,7 +179,7 @@ def run(
                                 }
                                 out.write(json.dumps(record) + "\n")
                                 out.flush()
-                    rows.append((family, sampler, k, trials, aside))
+                    rows.append((family, sampler, k, sets, aside))
                     print(".", end="", flush=True)
             print(f" {family}", flush=True)
     finally:
@@ -187,7 +190,7 @@ def run(
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="50 sets per cell instead of 200")
+    parser.add_argument("--quick", action="store_true", help="50 sets per cell, not 200")
     parser.add_argument("--seed", type=int, default=0, help="0: the published draws")
     parser.add_argument("--families", help="comma-separated subset of " + ", ".join(FAMILIES))
     parser.add_argument("--trials", type=int, help="sets per cell (overrides --quick)")
@@ -200,7 +203,10 @@ def main() -> None:
     trials = args.trials or (50 if args.quick else 200)
     t0 = time.time()
     print(machine())
-    print(f"clean demos set aside by diagnose_demos(max_outliers=1); {trials} sets per cell")
+    print(
+        f"clean demos set aside by diagnose_demos(max_outliers=1); {trials} sets per cell"
+        f" ({max(10, trials // 4)} for TESTER)"
+    )
     rows = run(families, trials, args.seed, args.dump)
     print(f"\n{'family':<13} {'sampler':<8} " + " ".join(f"{'K=' + str(k):>6}" for k in KS))
     worst = 0.0
