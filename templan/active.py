@@ -926,9 +926,18 @@ def _search_profile_by_listing(k: int) -> tuple[list[float], list[float]]:
 
 
 def _remaining(profile: tuple[list[float], list[float]], taken: int) -> tuple[float, float]:
-    """(prior mass left after `taken` cuttings, expected questions to the right one given it)."""
+    """(prior mass left after `taken` cuttings, expected questions to the right one given it).
+
+    Past the profile's last cutting nothing is known of the order of the
+    rest, so the questions still to ask are taken to be about as many as
+    those asked so far (not one: a search that got that far would never
+    weigh a demo again, and a reversal of several long blocks can take a
+    hundred thousand questions to reach).
+    """
     mass, rank = profile
     last = len(mass) - 1
+    if taken >= last and last > 0:
+        return max(1e-12, 1.0 - mass[last]), float(taken)
     t = min(taken, last)
     rest = max(1e-12, 1.0 - mass[t])
     tail = max(0.0, 1.0 - mass[last])  # past the cap: counted at the cap

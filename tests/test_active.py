@@ -187,6 +187,18 @@ def test_a_long_first_demo_starts_in_memory_linear_in_its_length() -> None:
     assert peak < 30_000_000
 
 
+def test_past_the_profile_the_questions_left_grow_with_the_questions_asked() -> None:
+    """A search past the profile's cuttings still weighs demos (it counted one question left)."""
+    from templan.active import _PROFILE_CAP, _remaining, _search_profile
+
+    profile = _search_profile(25)
+    rest, left = _remaining(profile, _PROFILE_CAP - 1)
+    assert 0 < rest < 1 and left >= 1
+    for taken in (_PROFILE_CAP, 3 * _PROFILE_CAP, 20 * _PROFILE_CAP):
+        rest, left = _remaining(profile, taken)
+        assert rest == pytest.approx(1 - profile[0][-1]) and left == taken
+
+
 # -- sessions against hidden targets ---------------------------------------------------
 @given(models(max_actions=9), st.integers(0, 2**32 - 1))
 def test_a_session_ends_at_any_hidden_target(nested: object, seed: int) -> None:
