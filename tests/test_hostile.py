@@ -719,8 +719,10 @@ def test_an_interrupted_write_leaves_no_temporary_file(
 def test_a_terminating_signal_removes_the_temporary_file(tmp_path: Path, signame: str) -> None:
     out = tmp_path / "out.txt"
     out.write_text("old")
+    # The default disposition, whatever the caller's (nohup makes SIGHUP ignored).
     script = f"""
 import os, signal, templan._io as io
+signal.signal(signal.{signame}, signal.SIG_DFL)
 def write_all(fd, data):
     os.write(fd, data[:3])
     os.kill(os.getpid(), signal.{signame})  # arrives in the middle of the write
@@ -739,6 +741,34 @@ print("not reached")
     assert child.returncode == -getattr(signal, signame), child.stderr
     assert "not reached" not in child.stdout
     assert out.read_text() == "old" and leftovers(tmp_path) == []
+
+
+def test_an_ignored_signal_stays_ignored_and_the_write_completes(tmp_path: Path) -> None:
+    """Under nohup SIGHUP is ignored: the write must not install a handler that ends it."""
+    out = tmp_path / "out.txt"
+    out.write_text("old")
+    script = f"""
+import os, signal, templan._io as io
+signal.signal(signal.SIGHUP, signal.SIG_IGN)
+def write_all(fd, data):
+    os.write(fd, data[:3])
+    os.kill(os.getpid(), signal.SIGHUP)
+    os.write(fd, data[3:])
+io._write_all = write_all
+io.write_text({str(out)!r}, "new content")
+assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
+print("reached")
+"""
+    child = subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+    assert child.returncode == 0, child.stderr
+    assert "reached" in child.stdout
+    assert out.read_text() == "new content" and leftovers(tmp_path) == []
 
 
 def test_commands_refuse_to_overwrite_their_inputs(tmp_path: Path, demos: Path) -> None:
