@@ -715,6 +715,17 @@ def test_an_interrupted_write_leaves_no_temporary_file(
     assert out.read_text() == "old" and leftovers(tmp_path) == []
 
 
+def _run_python(script: str) -> subprocess.CompletedProcess[str]:
+    """Run `script` in a fresh interpreter that imports this checkout's templan."""
+    return subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )
+
+
 @pytest.mark.parametrize("signame", ["SIGTERM", "SIGHUP"])
 def test_a_terminating_signal_removes_the_temporary_file(tmp_path: Path, signame: str) -> None:
     out = tmp_path / "out.txt"
@@ -731,13 +742,7 @@ io._write_all = write_all
 io.write_text({str(out)!r}, "new content")
 print("not reached")
 """
-    child = subprocess.run(
-        [sys.executable, "-c", script],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-    )
+    child = _run_python(script)
     assert child.returncode == -getattr(signal, signame), child.stderr
     assert "not reached" not in child.stdout
     assert out.read_text() == "old" and leftovers(tmp_path) == []
@@ -759,13 +764,7 @@ io.write_text({str(out)!r}, "new content")
 assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN
 print("reached")
 """
-    child = subprocess.run(
-        [sys.executable, "-c", script],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-    )
+    child = _run_python(script)
     assert child.returncode == 0, child.stderr
     assert "reached" in child.stdout
     assert out.read_text() == "new content" and leftovers(tmp_path) == []
