@@ -304,7 +304,7 @@ def test_one_wrong_answer_is_caught_and_revised() -> None:
         asked = teach(target, first).questions_asked
         wrong = rng.randint(1, asked)
         session = run_with_one_wrong_answer(target, first, wrong)
-        assert session.model == target, (ref_text(target), wrong)
+        assert session.model == target, (str(target), wrong)
         for conflict in session.conflicts:
             assert conflict.resolution in ("revised", "kept")
 
