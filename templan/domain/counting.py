@@ -307,6 +307,24 @@ class _SharedCounts:
         values[key] = value
 
 
+def _store_key(key: Key, canon: list[int]) -> Key | None:
+    """A counter's state `key` in a :class:`_SharedCounts` store's terms.
+
+    The node is renamed by `canon` (the counter's :meth:`_Counter._canonical`
+    names); None for a u-group component's inner state, which only its own
+    counter keeps.
+
+    >>> _store_key(("S", 2, 0, 1, 5), [7, 8, 9]), _store_key(("C", 2, 0), [7, 8, 9])
+    (('S', 9, 0, 1, 5), None)
+    """
+    tag = key[0]
+    if tag == "C":
+        return None
+    if tag == "S":
+        return ("S", canon[key[1]], *key[2:])
+    return (tag, canon[key[1]], key[2])
+
+
 class _Compiled:
     """One engine's preconditions compiled over another model's tree (internal).
 
@@ -1132,16 +1150,6 @@ class _Counter:
             self._canon = canon
         return self._canon
 
-    def _shared_key(self, key: Key) -> Key | None:
-        """`key` in the shared store's terms (None: a state kept by this counter only)."""
-        tag = key[0]
-        if tag == "C":
-            return None  # a u-group component's inner state
-        canon = self._canonical()
-        if tag == "S":
-            return ("S", canon[key[1]], key[2], key[3], key[4])
-        return (tag, canon[key[1]], key[2])
-
     # -- the driver -----------------------------------------------------------------------
     def value(self, key: Key, budget: Budget | None) -> Value:
         """Evaluate the state `key` (memoised), on an explicit stack."""
@@ -1155,7 +1163,7 @@ class _Counter:
         if shared is not None:  # look-ups in the store of other models' transfers
             canon = self._canonical()
             store = shared.values
-            skey = self._shared_key(key)
+            skey = _store_key(key, canon)
             if skey is not None:
                 got = store.get(skey)
                 if got is not None:
@@ -1174,12 +1182,10 @@ class _Counter:
                 stack.pop()
                 if partial is None:
                     memo[top_key] = result
-                    if shared is not None and top_key[0] != "C":
-                        if top_key[0] == "S":
-                            skey = ("S", canon[top_key[1]], *top_key[2:])
-                        else:
-                            skey = (top_key[0], canon[top_key[1]], top_key[2])
-                        shared.put(skey, result)
+                    if shared is not None:
+                        skey = _store_key(top_key, canon)
+                        if skey is not None:
+                            shared.put(skey, result)
                 else:
                     partial[top_key] = result
                 if not stack:
@@ -1190,14 +1196,12 @@ class _Counter:
                 send = result
                 continue
             got = memo.get(request)
-            if got is None and shared is not None and request[0] != "C":
-                if request[0] == "S":
-                    skey = ("S", canon[request[1]], *request[2:])
-                else:
-                    skey = (request[0], canon[request[1]], request[2])
-                got = store.get(skey)
-                if got is not None:
-                    memo[request] = got
+            if got is None and shared is not None:
+                skey = _store_key(request, canon)
+                if skey is not None:
+                    got = store.get(skey)
+                    if got is not None:
+                        memo[request] = got
             if got is None and partial is not None:
                 got = partial.get(request, {})
             if got is not None:
