@@ -67,20 +67,20 @@ def session(
     spent = {"final": 0.0, "count": 0.0}
     original_unseen, original_count = TeachingSession._next_unseen, TeachingSession._count
 
-    def unseen(self: TeachingSession, entry: Any) -> Any:
-        t = clock()
-        try:
-            return original_unseen(self, entry)
-        finally:
-            spent["final"] += clock() - t
+    def timed(method: Any, slot: str) -> Any:
+        """`method`, adding its CPU time to ``spent[slot]``."""
 
-    def count(self: TeachingSession, model: Any) -> int:
-        t = clock()
-        try:
-            return original_count(self, model)
-        finally:
-            spent["count"] += clock() - t
+        def wrapper(self: TeachingSession, arg: Any) -> Any:
+            t = clock()
+            try:
+                return method(self, arg)
+            finally:
+                spent[slot] += clock() - t
 
+        return wrapper
+
+    unseen = timed(original_unseen, "final")
+    count = timed(original_count, "count")
     active._SHARE_COUNTS = share
     TeachingSession._next_unseen = unseen  # type: ignore[method-assign]
     TeachingSession._count = count  # type: ignore[method-assign]
