@@ -609,6 +609,31 @@ def test_a_floater_in_three_demos_is_found_by_its_likelihood() -> None:
     assert p_value(*args, 0.01 / 3, c.parent, c.k_local, c.leaves, 300, c.weights) > 0.01 / 3
 
 
+def test_a_floater_just_below_the_chance_level_is_found() -> None:
+    """Three demos of <{j {<l d> f} a {m b} <g i>} {<e k> c} {h n} o>
+    (bench_robust.py, seed 0), 'h' moved at random: it restores 8.5 bits in
+    a u-group of 7, which 1 of the first 300 simulated arrangements also does
+    (and 1 of 3,000).  The chance level alpha / 3 is the same with 3,000
+    draws, of which 9 may restore as much; with 300, none could, and the
+    floater was missed."""
+    from templan.robust import _learn
+
+    demos = [
+        d.split()
+        for d in [
+            "g h i b m a f l d j c e k n o",
+            "j f l d a h m b g i e k c n o",
+            "j l d h f a b m g i e k c n o",
+        ]
+    ]
+    model = learn(demos, floating="auto")
+    assert model.floating == ("h",)
+    assert str(model.core) == "<{<g i> {b m} a {f <l d>} j} {c <e k>} n o>"
+    assert math.ceil(_learn.DRAWS_PER_LEVEL / (0.01 / 3)) == 300 * _learn.DRAWS_PER_LEVEL
+    (found,) = model.report.floating
+    assert found.p_value is not None and 1 / 300 > found.p_value > 1 / 3001
+
+
 def test_structure_without_likelihood_is_not_floating(monkeypatch: pytest.MonkeyPatch) -> None:
     """Three clean demos of {a5 [[a7 a6 a4] <a2 a0> {a3 a1} a9] a8}
     (bench_robust.py, seed 1): removing a9 restores 3.6 bits by chance,

@@ -25,6 +25,16 @@ __all__ = ["learn_robust", "RobustReport", "FloatingReport", "report_text", "rep
 #: alarms there: a third of ``alpha`` holds them near 1 in 300 sets.
 CHANCE_FACTOR = 1 / 3
 
+#: The Monte Carlo test of that level runs ``ceil(DRAWS_PER_LEVEL / level)``
+#: simulated draws (3,000 at ``alpha = 0.01``) and passes a candidate that at
+#: most ``DRAWS_PER_LEVEL - 1`` of them restore as much as.  Its level is the
+#: same for any number of draws; with more draws a floater whose true chance
+#: is just below the level passes more often (with ``ceil(1 / level)`` draws
+#: it needed none to restore as much, which a chance of 0.002 allows in only
+#: 55% of the simulations).  Only candidates near the level run them all: the
+#: simulation stops as soon as the answer is known.
+DRAWS_PER_LEVEL = 10
+
 
 @dataclass(frozen=True)
 class FloatingReport:
@@ -232,9 +242,9 @@ def _is_floating(c: Candidate, n: int, alpha: float, min_bits: float) -> tuple[b
     if evidence < math.log2(4.0 / alpha):
         return False, 1.0, evidence
     level = CHANCE_FACTOR * alpha
-    # A Monte Carlo test: with ceil(1 / level) draws, p < level means no draw
-    # restored as much, which happens with chance 1 / (draws + 1) under the null.
-    draws = max(100, math.ceil(1.0 / level))
+    # A Monte Carlo test: with B draws, p = (restoring draws + 1) / (B + 1),
+    # which is below level with chance at most level under the null.
+    draws = max(100, math.ceil(DRAWS_PER_LEVEL / level))
     p = p_value(c.bits, c.k, c.k_demos, level, c.parent, c.k_local, c.leaves, draws, c.weights)
     return p < level, p, evidence
 
@@ -548,7 +558,7 @@ def learn_robust(
     small models of the u-groups' children; the likelihood ratio is O(1)
     per candidate (it follows from the restored structure); the chance
     level of a candidate whose likelihood ratio passes comes from a bound
-    or a fixed-seed simulation of ``max(100, 3 / alpha)`` draws at most
+    or a fixed-seed simulation of ``30 / alpha`` draws at most
     (twice: uniform and lazy-traversal arrangements), cached per system and
     process.  Results are deterministic.
 
