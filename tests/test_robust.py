@@ -613,9 +613,9 @@ def test_a_floater_just_below_the_chance_level_is_found() -> None:
     """Three demos of <{j {<l d> f} a {m b} <g i>} {<e k> c} {h n} o>
     (bench_robust.py, seed 0), 'h' moved at random: it restores 8.5 bits in
     a u-group of 7, which 1 of the first 300 simulated arrangements also does
-    (and 1 of 3,000).  The chance level alpha / 3 is the same with 3,000
-    draws, of which 9 may restore as much; with 300, none could, and the
-    floater was missed."""
+    (and 1 of 3,000).  The two-stage test at the same level alpha / 3 (none
+    of 600 draws, or at most 8 of 3,000) passes it; with 300 draws and none
+    allowed it was missed."""
     from templan.robust import _learn
 
     demos = [

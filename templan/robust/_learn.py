@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING, Any
 
 from .._tree import LEAF, Tree, U
 from ..errors import DemoError, UnknownActionError
-from ._detect import Candidate, candidates, p_value
+from . import _detect
+from ._detect import Candidate, _simulated_p, _system, candidates, chance_bound
 from ._diagnose import DemoVerdict, diagnose_demos, materialize
 from ._free import RobustTEM, _Free, group_text, short
 
@@ -25,15 +26,18 @@ __all__ = ["learn_robust", "RobustReport", "FloatingReport", "report_text", "rep
 #: alarms there: a third of ``alpha`` holds them near 1 in 300 sets.
 CHANCE_FACTOR = 1 / 3
 
-#: The Monte Carlo test of that level runs ``ceil(DRAWS_PER_LEVEL / level)``
-#: simulated draws (3,000 at ``alpha = 0.01``) and passes a candidate that at
-#: most ``DRAWS_PER_LEVEL - 1`` of them restore as much as.  Its level is the
-#: same for any number of draws; with more draws a floater whose true chance
-#: is just below the level passes more often (with ``ceil(1 / level)`` draws
-#: it needed none to restore as much, which a chance of 0.002 allows in only
-#: 55% of the simulations).  Only candidates near the level run them all: the
-#: simulation stops as soon as the answer is known.
+#: The Monte Carlo test of that level has two stages: a candidate passes when
+#: none of ``ceil(FIRST_DRAWS / level)`` simulated draws (600 at ``alpha =
+#: 0.01``) restores as much, or else at most ``ALLOWED`` of
+#: ``ceil(DRAWS_PER_LEVEL / level)`` draws (8 of 3,000) do.  Under the null
+#: (a chance uniform on [0, 1]) it passes with probability 0.97 ``level``
+#: (computed by integrating both stages' binomials), so the level holds; a
+#: floater whose chance is just below the level passes far more often than
+#: with 300 draws and none allowed (0.002: 86% instead of 55%), and only
+#: candidates with a few restoring draws among the first 600 run all 3,000.
+FIRST_DRAWS = 2
 DRAWS_PER_LEVEL = 10
+ALLOWED = 8
 
 
 @dataclass(frozen=True)
@@ -242,11 +246,45 @@ def _is_floating(c: Candidate, n: int, alpha: float, min_bits: float) -> tuple[b
     if evidence < math.log2(4.0 / alpha):
         return False, 1.0, evidence
     level = CHANCE_FACTOR * alpha
-    # A Monte Carlo test: with B draws, p = (restoring draws + 1) / (B + 1),
-    # which is below level with chance at most level under the null.
-    draws = max(100, math.ceil(DRAWS_PER_LEVEL / level))
-    p = p_value(c.bits, c.k, c.k_demos, level, c.parent, c.k_local, c.leaves, draws, c.weights)
+    p = _chance(c, level)
     return p < level, p, evidence
+
+
+def _chance(c: Candidate, level: float) -> float:
+    """The two-stage Monte Carlo chance of `c` (see ``FIRST_DRAWS``): below
+    `level` when it passes under uniform and, where they differ, under
+    lazy-traversal arrangements; the larger of the two."""
+    shape = _system(c.parent, c.k, c.leaves)
+    bound = min(1.0, c.leaves * chance_bound(c.k, c.k_local))
+    found = bound if bound < level else _two_stage(c.bits, shape, c.k_demos, level, ((), ()))
+    if found is None:
+        return 1.0
+    uniform = found
+    lazy = _detect._lazy_weights(shape, c.weights)  # looked up here: tests replace it
+    if uniform >= level or lazy == ((), ()):
+        return uniform
+    found = _two_stage(c.bits, shape, c.k_demos, level, lazy)
+    return uniform if found is None else max(uniform, found)
+
+
+def _two_stage(
+    bits: float,
+    shape: tuple[int, int, int, int, int],
+    k_demos: int,
+    level: float,
+    weights: tuple[tuple[int, ...], tuple[int, ...]],
+) -> float | None:
+    """One sampler's stage test; a value below `level` means it passes."""
+    first = max(100, math.ceil(FIRST_DRAWS / level))
+    p = _simulated_p(bits, shape, k_demos, 1.0 / (first + 1) + 1e-12, first, weights)
+    if p is None or p <= 1.0 / (first + 1) + 1e-12:
+        return p  # none of the first draws restored as much
+    total = max(first, math.ceil(DRAWS_PER_LEVEL / level))
+    passing = (ALLOWED + 1) / (total + 1)
+    p = _simulated_p(bits, shape, k_demos, passing + 0.5 / (total + 1), total, weights)
+    if p is None or p <= passing + 1e-12:
+        return p
+    return max(p, level)
 
 
 def _significant(
@@ -558,7 +596,7 @@ def learn_robust(
     small models of the u-groups' children; the likelihood ratio is O(1)
     per candidate (it follows from the restored structure); the chance
     level of a candidate whose likelihood ratio passes comes from a bound
-    or a fixed-seed simulation of ``30 / alpha`` draws at most
+    or a fixed-seed simulation of ``6 / alpha`` draws (``30 / alpha`` near the level) at most
     (twice: uniform and lazy-traversal arrangements), cached per system and
     process.  Results are deterministic.
 
