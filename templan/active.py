@@ -856,8 +856,11 @@ _UNSEEN_LOOK = 30
 #: With a domain: how many steps above the model a dissolved group is looked for.
 _UNSEEN_DEPTH = 2
 #: Rechecks at the end: ruled-out generalisations of the final model whose
-#: key (minus the log of their prior) is at most this are asked again.
+#: key (minus the log of their prior, less their fit to the model's group
+#: sizes, :func:`_size_fit`) is at most this are asked again.
 _RECHECK_KEY = 4.0
+#: Rechecks at the end: how many generalisations of one group are weighed at most.
+_RECHECK_LOOK = 512
 
 
 #: How many cuttings of an s-group :func:`_search_profile` looks at; the
@@ -955,6 +958,77 @@ def _hidden(k: int, k_demos: int) -> float:
     """
     prior = k * k / (k * k + _HIDDEN_SCALE)
     return prior / k_demos / (prior / k_demos + 1 - prior)
+
+
+class _SizeFit:
+    """How well a generalisation fits the sizes of the model's groups (see :func:`_size_fit`)."""
+
+    __slots__ = ("counts", "groups", "smooth")
+
+    def __init__(self, counts: dict[tuple[int, int], int], groups: dict[int, int], smooth: float):
+        self.counts = counts  # (kind, number of children) -> groups of the model
+        self.groups = groups  # kind -> groups of the model
+        self.smooth = smooth
+
+    def log(self, kind: int, k: int) -> float:
+        """Log of the share of the groups of `kind` with `k` children (smoothed)."""
+        c = self.counts.get((kind, k), 0)
+        return math.log(c + self.smooth) - math.log(self.groups.get(kind, 0) + 1)
+
+    def most(self, kind: int, k: int) -> float:
+        """An upper bound of :meth:`gain` for a group of `kind` with `k` children."""
+        return max(0.0, -self.log(kind, k))
+
+    def gain(self, kind: int, k: int, L: int, cuts: tuple[int, ...]) -> float:
+        """Log-odds gain of cutting the run of `L` of the `k` children at `cuts` (0 if none).
+
+        `kind` is the group's: an s-group's run becomes an r-group of its
+        blocks (what is left of the group stays an s-group, a block of
+        several children becomes one); an r-group's run (cut into single
+        children) becomes an r-group inside it.
+        """
+        edges = (0, *cuts, L)
+        sizes = [y - x for x, y in zip(edges, edges[1:])]
+        out = self.log(R, len(sizes)) - self.log(kind, k)
+        if k > L:
+            out += self.log(kind, k - L + 1)
+        for size in sizes:
+            if size >= 2:
+                out += self.log(S, size)
+        return max(0.0, out)
+
+
+def _size_fit(tree: Tree) -> _SizeFit:
+    """The shares of the model's groups by kind and number of children, to weigh rechecks.
+
+    A generalisation replaces a group of k children by groups of other
+    sizes (an r-group of the blocks, what is left of an s-group, each
+    block of several children an s-group); its gain is the log of the
+    product of the shares of the new groups' sizes (among the model's
+    groups of their kind) over the share of the group's, when positive;
+    each share is the count plus ``1 / n`` over the groups of the kind
+    plus one.  In a model whose groups all have two children, an s-group
+    of three or four cut into two-child groups gains about the log of the
+    number of s-groups; where sizes vary, few gain anything.  O(groups).
+
+    Examples
+    --------
+    >>> from templan import parse
+    >>> fit = _size_fit(parse("<a {b <c {d <e f g>}>}>")._require())
+    >>> round(fit.gain(S, 3, 3, (1, 2)), 2)  # <e f g> as {e f g}: no r-group has three
+    0.0
+    >>> round(fit.gain(S, 3, 2, (1,)), 2)  # as <{e f} g>: two-child groups like the rest
+    0.29
+    """
+    counts: dict[tuple[int, int], int] = {}
+    groups: dict[int, int] = {}
+    for v in tree.preorder:
+        kids = tree.children[v]
+        assert kids is not None
+        kind = tree.kind[v]
+        counts[(kind, len(kids))] = counts.get((kind, len(kids)), 0) + 1
+        groups[kind] = groups.get(kind, 0) + 1
+    return _SizeFit(counts, groups, 1.0 / max(2, tree.n))
 
 
 class TeachingSession:
@@ -1964,24 +2038,40 @@ class TeachingSession:
     def _recheck_candidates(self) -> list[_Candidate]:
         """The likeliest generalisations of the model (all ruled out by now).
 
-        Those whose key is at most :data:`_RECHECK_KEY`, dissolving a group
-        into its parent first: most of the valid answers of a session are
-        among them, so a wrong "no" most likely hides there too.
+        A wrong "no" leaves the session at a model strictly inside the
+        task, so it lies in a generalisation (cover) of the final model,
+        the only "no" there.  Asked again: dissolving a group into its
+        parent first, then every generalisation whose key, less its fit
+        to the sizes of the model's groups (:func:`_size_fit`), is at most
+        :data:`_RECHECK_KEY`.  The key alone ranks most of the valid answers
+        of a session among them; the fit adds those that make the model
+        more like the rest of it, such as a three- or four-child s-group
+        cut into two-child groups in a model whose groups all have two
+        children (a group the key ranks too low to ask again).
         """
         tree = self._tree
         offsets = self._node_offsets()
+        fit = _size_fit(tree)
         out: list[_Candidate] = []
         for v in tree.preorder:
             p = tree.parent[v]
             if p >= 0 and _full(tree, v) and _full(tree, p):
                 out.append(("C", v, 0, 0, ()))
         for v in tree.preorder:
-            stream = _Stream(tree.kind[v], len(tree.children[v]))  # type: ignore[arg-type]
-            while stream.head is not None and stream.head[0] + offsets[v] <= _RECHECK_KEY:
+            k = len(tree.children[v])  # type: ignore[arg-type]
+            stream = _Stream(tree.kind[v], k)
+            # past this key, no candidate of v fits the sizes well enough
+            reach = _RECHECK_KEY - offsets[v] + fit.most(tree.kind[v], k)
+            looked = 0
+            while stream.head is not None and stream.head[0] <= reach and looked < _RECHECK_LOOK:
                 item = stream.pop()
                 assert item is not None
-                _, (typ, _, a, b, cuts) = item
-                out.append((typ, v, a, b, cuts))
+                looked += 1
+                key, (typ, _, a, b, cuts) = item
+                if key + offsets[v] <= _RECHECK_KEY or (
+                    key + offsets[v] - fit.gain(tree.kind[v], k, b - a + 1, cuts) <= _RECHECK_KEY
+                ):
+                    out.append((typ, v, a, b, cuts))
         return out
 
     def _draw_outside(self, here: Domain, base: TEM) -> tuple[str, ...] | None:

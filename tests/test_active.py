@@ -309,6 +309,30 @@ def test_one_wrong_answer_is_caught_and_revised() -> None:
             assert conflict.resolution in ("revised", "kept")
 
 
+def test_a_wrong_no_in_a_two_child_chain_is_rechecked() -> None:
+    """A wrong "no" leaves a four-child s-group in a chain of two-child groups.
+
+    The generalisation it hides (``<a8 a9 a10 {...}>`` back to ``<a8 {a9 <a10 ...>}>``)
+    has a prior too low to be asked again by the prior alone; it fits the sizes of
+    the other groups, so the final rechecks ask it and the answer is revised.
+    """
+    names = [f"a{i}" for i in range(20)]
+    text = names[-1]
+    for i in range(18, -1, -1):
+        text = f"<{names[i]} {text}>" if i % 2 == 0 else f"{{{names[i]} {text}}}"
+    target = parse(text)
+    session = TeachingSession(list(target.sample(random.Random(0))), ask_for_demos=True)
+    rng = random.Random(0)
+    while (item := session.propose()) is not None:
+        if isinstance(item, DemoRequest):
+            session.add_demo(target.sample(rng))
+            continue
+        truth = target.accepts(item.plan)
+        session.answer(not truth if item.number == 98 else truth)
+    assert session.model == target
+    assert [(c.revisit, c.resolution) for c in session.conflicts] == [(98, "revised")]
+
+
 def test_a_wrong_yes_is_found_by_confirming_and_named() -> None:
     target = parse("<a b c d>")
     session = run_with_one_wrong_answer(target, list("abcd"), 1)  # "d c b a" said valid
