@@ -190,7 +190,7 @@ def teaching(quick: bool, rows: list[list[object]]) -> None:
     """Section 0b: Domain.teaching_set() on the issue's domains and on random ones."""
     import time
 
-    print("\n0b. Teaching under preconditions: Domain.teaching_set() (fresh domain, one run)")
+    print("\n0b. Teaching under preconditions: Domain.teaching_set() (fresh domain, one run, CPU)")
     print(
         f"   {'domain':44s} {'demos':>5s} {'bound':>5s} {'minimal':>8s} {'unshown':>7s}"
         f" {'seconds':>8s}"
@@ -203,23 +203,25 @@ def teaching(quick: bool, rows: list[list[object]]) -> None:
         ("15 pick/place pairs, one gripper", pick_place_spec(15)),
     ] + [
         (f"random {n} actions, seed {seed}", random_state_spec(n, random.Random(seed)))
-        for n in (30, 60)
+        for n in (30, 60, 100)
         for seed in range(3 if quick else 10)
     ]:
         cases.append((label, lambda s=spec: Domain.from_dict(s)))
     times: dict[str, list[float]] = {}
     at_bound: dict[str, list[bool]] = {}
+    sizes: dict[str, list[tuple[int, int]]] = {}
     for label, make in cases:
         domain = make()
-        start = time.perf_counter()
+        start = time.process_time()
         demos = domain.teaching_set()
-        seconds = time.perf_counter() - start
+        seconds = time.process_time() - start
         assert all(domain.validate(d) for d in demos), label
         assert templan.learn([list(d) for d in demos]) == demos.model, label
         bound = len(demos.model.teaching_set())  # the fewest demos without preconditions
         group = label.split(",")[0] if label.startswith("random") else label
         times.setdefault(group, []).append(seconds)
         at_bound.setdefault(group, []).append(len(demos) == bound)
+        sizes.setdefault(group, []).append((len(demos), bound))
         rows.append(
             [f"teaching: {label}: {len(demos)} demos (bound {bound})", len(domain.actions), seconds]
             + ["", ""]
@@ -230,10 +232,13 @@ def teaching(quick: bool, rows: list[list[object]]) -> None:
                 f" {len(demos.unshown):7d} {seconds:8.3f}"
             )
     for group in (g for g in times if g.startswith("random")):
-        ts = times[group]
+        ts = sorted(times[group])
+        shown = sum(d for d, _ in sizes[group])
+        least = sum(b for _, b in sizes[group])
         print(
             f"   {group + f' ({len(ts)} domains)':44s} at the bound"
-            f" {sum(at_bound[group])}/{len(ts)}, {min(ts):.3f}-{max(ts):.3f} s"
+            f" {sum(at_bound[group])}/{len(ts)}, {shown} demos (bound {least}),"
+            f" median {ts[len(ts) // 2]:.3f} s, {min(ts):.3f}-{max(ts):.3f} s"
         )
 
 

@@ -22,7 +22,11 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from random_domains import kitting_without_demos, pick_place_domain  # noqa: E402
+from random_domains import (  # noqa: E402
+    kitting_without_demos,
+    pick_place_domain,
+    random_state_domain,
+)
 from test_domain_counting import blocks_domain, random_domain, simulate  # noqa: E402
 
 DOMAINS = sorted((ROOT / "domains").glob("*/domain.yaml"))
@@ -142,6 +146,19 @@ def test_large_domain_without_demonstrations() -> None:
     from templan.domain.teach import _with_model
 
     assert _with_model(domain, taught.model).count() == domain.count()
+
+
+@pytest.mark.parametrize("seed", [27, 37])
+def test_random_30_action_domains_reach_the_bound(seed: int) -> None:
+    # Both needed 4 valid demos before the demos were redrawn for what the
+    # others leave unshown (and u-group wishes offered more than two orders):
+    # 3 is the fewest without preconditions, so 3 is proven minimal.
+    domain = random_state_domain(30, random.Random(seed))
+    taught = domain.teaching_set()
+    assert all(domain.validate(p) for p in taught)
+    assert templan.learn(list(taught)) == taught.model
+    assert len(taught) == len(taught.model.teaching_set()) == 3
+    assert taught.minimal
 
 
 def test_teaching_takes_a_budget() -> None:

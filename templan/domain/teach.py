@@ -33,8 +33,10 @@ Two steps:
    built one at a time, each asking for what the others have not shown yet
    (r-groups the other way, u-groups in an order that breaks the blocks
    kept so far), granted while an exact count says a valid plan still has
-   them, and drawn so as to separate what the others keep together; the
-   valid demos of step 1, pruned one by one, are the fallback.  ``minimal``
+   them, and drawn so as to separate what the others keep together; when
+   the fewest possible fall short by a requirement or two, each is redrawn
+   in turn for what the others leave unshown; the valid demos of step 1,
+   pruned one by one, are the fallback.  ``minimal``
    says whether the size is proven.
 """
 
@@ -61,6 +63,12 @@ __all__ = ["DomainTeachingSet", "Unshown", "teaching_set"]
 
 #: Search every subset of the valid plans when there are at most this many.
 EXACT_LIMIT = 400
+
+#: Redraw the demos for what the others leave unshown (:func:`_repair`) when
+#: the fewest possible demos fall short by at most this much: a few requirements
+#: short, one redrawn demo often shows them; far short, it rarely does, and each
+#: redraw costs exact counts.
+_REPAIR_SHORTFALL = 2
 
 
 @dataclass(frozen=True)
@@ -506,9 +514,15 @@ def _breaks(order: Sequence[int], blocks: Sequence[frozenset[int]]) -> int:
 
 
 def _order_wishes(
-    k: int, orders: Sequence[tuple[int, ...]], rng: random.Random, many: int = 2
+    k: int, orders: Sequence[tuple[int, ...]], rng: random.Random
 ) -> list[tuple[int, ...]]:
-    """Orders of k children that break the most blocks the `orders` keep, best first."""
+    """Orders of k children that break blocks the `orders` keep, those that break most first.
+
+    Up to 24 of them for 3 or 4 children (every order), 6 for 5 or 6: each
+    refused order costs an exact count of the domain, so the list is long
+    only where it is cheap to try.
+    """
+    many = 24 if k <= 4 else 6
     if k > 6:
         # Fixing many children to one order is rarely possible under
         # preconditions; the last draw keeps them apart instead (_apart).
@@ -526,7 +540,7 @@ def _order_wishes(
             pool.append(tuple(p))
     rng.shuffle(pool)
     pool.sort(key=lambda o: -_breaks(o, blocks))
-    return pool[:many]
+    return [o for o in pool[:many] if _breaks(o, blocks)]
 
 
 def _construct(
@@ -557,7 +571,14 @@ def _construct(
             if len(demos) >= (len(best) - 1 if best else low + 3):
                 demos = []
                 break
-            demo = _next_demo(domain, target, req, demos, sigs, rng, budget)
+            if (
+                len(demos) == low
+                and _shortfall(req, sigs) <= _REPAIR_SHORTFALL
+                and _repair(domain, target, req, demos, sigs, rng, budget)
+            ):
+                break
+            last = len(demos) == low - 1
+            demo = _next_demo(domain, target, req, demos, sigs, rng, budget, last=last)
             demos.append(demo)
             sigs.append(req.signature(demo))
         if demos and (best is None or len(demos) < len(best)):
@@ -565,6 +586,71 @@ def _construct(
         if best is not None and len(best) == low:
             break
     return best
+
+
+def _shortfall(req: _Requirements, sigs: Sequence[tuple[int, tuple[tuple[int, ...], ...]]]) -> int:
+    """How much `sigs` still fail to show: r-groups seen one way only, r-groups in an
+    r-group never run against it, and blocks of u-group children kept together.
+
+    Zero exactly when :func:`_teaches` holds for the signatures.
+
+    >>> from templan import parse
+    >>> req = _Requirements(parse("<{a b} [c d e]>"))
+    >>> one, two = req.signature("a b c d e".split()), req.signature("a b e c d".split())
+    >>> _shortfall(req, [one, two])  # {a b} one way only; c d kept together
+    2
+    >>> _shortfall(req, [one, two, req.signature("b a d e c".split())])
+    0
+    """
+    every = (1 << len(req.rnodes)) - 1
+    anded, ored = every, 0
+    for b, _ in sigs:
+        anded &= b
+        ored |= b
+    short = bin(anded).count("1") + bin(every & ~ored).count("1")
+    for c, p in req.pairs:
+        short += len({(b >> c & 1) ^ (b >> p & 1) for b, _ in sigs}) < 2
+    for j in range(len(req.unodes)):
+        if len(sigs[0][1][j]) > 2:
+            short += len(_blocks_kept([s[1][j] for s in sigs]))
+    return short
+
+
+def _repair(
+    domain: Domain,
+    target: TEM,
+    req: _Requirements,
+    demos: list[tuple[str, ...]],
+    sigs: list[tuple[int, tuple[tuple[int, ...], ...]]],
+    rng: random.Random,
+    budget: Budget,
+    rounds: int = 2,
+) -> bool:
+    """Redraw the demos one at a time, each for what the others leave unshown.
+
+    A demo drawn early was drawn without knowing what the later ones would
+    show, so with the others fixed it may be the one that leaves a requirement
+    open.  Each demo in turn is redrawn by :func:`_next_demo` given the
+    others and kept when the set falls short by no more than before (a
+    sideways move lets a stuck set change); `demos` and `sigs` are updated in
+    place.  True when the set teaches `target`.
+    """
+    from ..learn import learn
+
+    short = _shortfall(req, sigs)
+    for _ in range(rounds):
+        for i in range(len(demos)):
+            others, osigs = demos[:i] + demos[i + 1 :], sigs[:i] + sigs[i + 1 :]
+            demo = _next_demo(domain, target, req, others, osigs, rng, budget, last=True)
+            sig = req.signature(demo)
+            trial = osigs[:i] + [sig] + osigs[i:]
+            now = _shortfall(req, trial)
+            if now > short:
+                continue
+            demos[i], sigs[i], short = demo, sig, now
+            if now == 0 and learn(demos) == target:
+                return True
+    return False
 
 
 def _next_demo(
@@ -575,7 +661,14 @@ def _next_demo(
     sigs: Sequence[tuple[int, tuple[tuple[int, ...], ...]]],
     rng: random.Random,
     budget: Budget,
+    last: bool = False,
 ) -> tuple[str, ...]:
+    """A valid demo that shows what `demos` have not, as far as the domain lets it.
+
+    With `last` (the demo that should complete the fewest possible), a refused
+    u-group wish tries every order on offer, not only the best two, and
+    refused wishes are tried again first: the set falls short without them.
+    """
     tree = req.tree
     kids = tree.children
     wishes: list[tuple[int, list[list[int]]]] = []
@@ -586,6 +679,8 @@ def _next_demo(
         children = kids[v]
         assert children is not None
         options = _order_wishes(len(children), [s[1][j] for s in sigs], rng)
+        if not last:
+            options = options[:2]
         if options:
             wishes.append((v, [[children[i] for i in o] for o in options]))
     rng.shuffle(wishes)
@@ -596,6 +691,14 @@ def _next_demo(
         return sub if sub.count(budget) else None
 
     fixed, sub = _grant(wishes, feasible)
+    for _ in range(2 if last else 0):  # a wish refused after others may go first instead
+        failed = [w for w in wishes if w[0] not in fixed]
+        if not failed:
+            break
+        wishes = failed + [w for w in wishes if w[0] in fixed]
+        again, sub2 = _grant(wishes, feasible)
+        if len(again) > len(fixed):
+            fixed, sub = again, sub2
     if sub is None:
         sub = feasible(fixed)
         assert sub is not None  # the empty wish list leaves the target's valid plans
