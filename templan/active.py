@@ -860,6 +860,12 @@ _UNSEEN_DEPTH = 2
 _RECHECK_KEY = 4.0
 
 
+#: A demo is asked for when the answers it is expected to save exceed this share of
+#: its cost n.  The saving counted is only the search for each long s-group's hidden
+#: reversal; a demo that shows one also shows its blocks' own groups and orders (the
+#: "yes" answers and the nested searches that follow), which the count leaves out.
+#: Measured (``docs/active.md``): 0.3 to 0.5 alike, 1.0 (the whole cost) costs more.
+_DEMO_SHARE = 0.5
 #: How many cuttings of an s-group :func:`_search_profile` looks at; the
 #: prior mass past them counts as found right after them (an underestimate).
 _PROFILE_CAP = 4096
@@ -1729,13 +1735,15 @@ class TeachingSession:
         next one shows it with chance ``1 / (K + 2)``.  So a demo saves, in
         expectation, the sum over the s-groups of ``P(hidden | taken) *
         1 / (K + 2) * (questions still to ask | hidden)``, and it is asked
-        for when that exceeds n.  The questions most likely to be answered
+        for when that exceeds ``_DEMO_SHARE * n`` (half of n: the sum counts
+        only the searches, not the groups and orders inside a reversal that
+        the demo also shows).  The questions most likely to be answered
         yes (merges, short runs) come first either way, so a demo is asked
         for only once the likely questions are spent.
         """
         k_demos = self._k_demos()
         reveal = 1.0 / (k_demos + 2)
-        budget = float(self._n)
+        budget = _DEMO_SHARE * self._n
         total = 0.0
         profiles = self._profiles
         for stream in self._streams.values():

@@ -199,6 +199,26 @@ def test_past_the_profile_the_questions_left_grow_with_the_questions_asked() -> 
         assert rest == pytest.approx(1 - profile[0][-1]) and left == taken
 
 
+def test_a_demo_is_asked_for_once_it_saves_half_its_cost() -> None:
+    """From one demo of n actions (one s-group), a demo first iff it saves over n / 2.
+
+    The saving the rule expects: the chance that the s-group hides a reversal,
+    times the chance 1/3 that the second demo shows it, times the questions its
+    search would ask.  At n = 6 it is about 0.78 n: the rule that weighed the
+    saving against all of n asked a question first.
+    """
+    from templan.active import _DEMO_SHARE, _hidden, _remaining, _search_profile
+
+    assert _DEMO_SHARE == 0.5
+    between = 0
+    for n in range(3, 12):
+        saving = _hidden(n, 1) / 3 * _remaining(_search_profile(n), 0)[1]
+        between += 0.5 * n < saving <= n
+        session = TeachingSession([f"a{i}" for i in range(n)], ask_for_demos=True)
+        assert isinstance(session.propose(), DemoRequest) == (saving > 0.5 * n), n
+    assert between >= 1
+
+
 # -- sessions against hidden targets ---------------------------------------------------
 @given(models(max_actions=9), st.integers(0, 2**32 - 1))
 def test_a_session_ends_at_any_hidden_target(nested: object, seed: int) -> None:
