@@ -199,6 +199,26 @@ def test_past_the_profile_the_questions_left_grow_with_the_questions_asked() -> 
         assert rest == pytest.approx(1 - profile[0][-1]) and left == taken
 
 
+def test_a_demo_is_asked_for_once_it_saves_half_its_cost() -> None:
+    """From one demo of n actions (one s-group), a demo first iff it saves over n / 2.
+
+    The saving the rule expects: the chance that the s-group hides a reversal,
+    times the chance 1/3 that the second demo shows it, times the questions its
+    search would ask.  At n = 6 it is about 0.78 n: the rule that weighed the
+    saving against all of n asked a question first.
+    """
+    from templan.active import _DEMO_SHARE, _hidden, _remaining, _search_profile
+
+    assert _DEMO_SHARE == 0.5
+    between = 0
+    for n in range(3, 12):
+        saving = _hidden(n, 1) / 3 * _remaining(_search_profile(n), 0)[1]
+        between += 0.5 * n < saving <= n
+        session = TeachingSession([f"a{i}" for i in range(n)], ask_for_demos=True)
+        assert isinstance(session.propose(), DemoRequest) == (saving > 0.5 * n), n
+    assert between >= 1
+
+
 # -- sessions against hidden targets ---------------------------------------------------
 @given(models(max_actions=9), st.integers(0, 2**32 - 1))
 def test_a_session_ends_at_any_hidden_target(nested: object, seed: int) -> None:
@@ -307,6 +327,30 @@ def test_one_wrong_answer_is_caught_and_revised() -> None:
         assert session.model == target, (str(target), wrong)
         for conflict in session.conflicts:
             assert conflict.resolution in ("revised", "kept")
+
+
+def test_a_wrong_no_in_a_two_child_chain_is_rechecked() -> None:
+    """A wrong "no" leaves a four-child s-group in a chain of two-child groups.
+
+    The generalisation it hides (``<a8 a9 a10 {...}>`` back to ``<a8 {a9 <a10 ...>}>``)
+    has a prior too low to be asked again by the prior alone; it fits the sizes of
+    the other groups, so the final rechecks ask it and the answer is revised.
+    """
+    names = [f"a{i}" for i in range(20)]
+    text = names[-1]
+    for i in range(18, -1, -1):
+        text = f"<{names[i]} {text}>" if i % 2 == 0 else f"{{{names[i]} {text}}}"
+    target = parse(text)
+    session = TeachingSession(list(target.sample(random.Random(0))), ask_for_demos=True)
+    rng = random.Random(0)
+    while (item := session.propose()) is not None:
+        if isinstance(item, DemoRequest):
+            session.add_demo(target.sample(rng))
+            continue
+        truth = target.accepts(item.plan)
+        session.answer(not truth if item.number == 98 else truth)
+    assert session.model == target
+    assert [(c.revisit, c.resolution) for c in session.conflicts] == [(98, "revised")]
 
 
 def test_a_wrong_yes_is_found_by_confirming_and_named() -> None:
