@@ -75,7 +75,7 @@ from __future__ import annotations
 
 import math
 import random
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from .._intervals import build_tree, combine, demo_flips, demo_generator, identity_generator
@@ -349,16 +349,39 @@ def p_value(
     limit = max(100, math.ceil(2.0 / alpha)) if draws is None else draws
     bound = min(1.0, leaves * chance_bound(k, k_demos if k_local is None else k_local))
     if bound < alpha:  # a union bound over the leaf members
-        uniform = bound
+        uniform: float | None = bound
     else:
-        found = _simulated_p(bits, shape, k_demos, alpha, limit, ((), ()))
-        if found is None:
-            return 1.0
-        uniform = found
+        uniform = _simulated_p(bits, shape, k_demos, alpha, limit, ((), ()))
+
+    def simulate(w: tuple[tuple[int, ...], tuple[int, ...]]) -> float | None:
+        return _simulated_p(bits, shape, k_demos, alpha, limit, w)
+
+    return _with_lazy(uniform, alpha, shape, weights, simulate)
+
+
+def _with_lazy(
+    uniform: float | None,
+    level: float,
+    shape: tuple[int, int, int, int, int],
+    weights: tuple[tuple[int, ...], tuple[int, ...]],
+    simulate: Callable[[tuple[tuple[int, ...], tuple[int, ...]]], float | None],
+) -> float:
+    """The chance under uniform arrangements, or under lazy traversal when larger.
+
+    `uniform` is the chance under uniform arrangements (None: the
+    conditioning event is all but impossible, chance 1); below `level`, the
+    chance under lazy traversal, ``simulate(lazy weights)``, is found too
+    unless lazy traversal arranges the u-group's children uniformly, and
+    the larger of the two is the answer (``simulate`` returning None: the
+    structure is all but impossible under lazy traversal, and the uniform
+    chance stands).
+    """
+    if uniform is None:
+        return 1.0
     lazy = _lazy_weights(shape, weights)
-    if uniform >= alpha or lazy == ((), ()):
+    if uniform >= level or lazy == ((), ()):
         return uniform
-    found = _simulated_p(bits, shape, k_demos, alpha, limit, lazy)
+    found = simulate(lazy)
     return uniform if found is None else max(uniform, found)
 
 

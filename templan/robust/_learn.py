@@ -256,15 +256,10 @@ def _chance(c: Candidate, level: float) -> float:
     lazy-traversal arrangements; the larger of the two."""
     shape = _system(c.parent, c.k, c.leaves)
     bound = min(1.0, c.leaves * chance_bound(c.k, c.k_local))
-    found = bound if bound < level else _two_stage(c.bits, shape, c.k_demos, level, ((), ()))
-    if found is None:
-        return 1.0
-    uniform = found
-    lazy = _detect._lazy_weights(shape, c.weights)  # looked up here: tests replace it
-    if uniform >= level or lazy == ((), ()):
-        return uniform
-    found = _two_stage(c.bits, shape, c.k_demos, level, lazy)
-    return uniform if found is None else max(uniform, found)
+    uniform = bound if bound < level else _two_stage(c.bits, shape, c.k_demos, level, ((), ()))
+    return _detect._with_lazy(
+        uniform, level, shape, c.weights, lambda w: _two_stage(c.bits, shape, c.k_demos, level, w)
+    )
 
 
 def _two_stage(
