@@ -1,6 +1,6 @@
 """Domains: counting, validating and planning with preconditions.
 
-    python benchmarks/bench_domain.py [--quick]
+    python benchmarks/bench_domain.py [--quick] [--targets] [--teach-seeds A:B]
 
 0. The targets of the "preconditions at real scale" issue, each timed for
    the structural counter (``Domain.count()``, fresh domain, min of 5) beside
@@ -14,10 +14,11 @@
    uniform sample, and how the counter scales on random domains with no
    model at all (every order of the actions: exponential for any counter).
 0b. ``Domain.teaching_set()`` on the shipped domains, the two domains above
-   and random 30- and 60-action domains: demos, the lower bound (the fewest
+   and random 30-, 60- and 100-action domains (seeds 0-9, or ``A`` to
+   ``B - 1`` with ``--teach-seeds A:B``): demos, the lower bound (the fewest
    demos of the model without preconditions), whether the size is proven
-   minimal, the groups valid demos cannot show, and the time; every demo is
-   checked valid and the demos checked to teach ``result.model``.
+   minimal, the groups valid demos cannot show, and the CPU time; every demo
+   is checked valid and the demos checked to teach ``result.model``.
 
 1. TESTER (the thesis' Chapter 5 target, 125 actions) with 40 random
    precedences, all consistent with one plan of the model (so the domain
@@ -186,6 +187,14 @@ def targets(quick: bool, rows: list[list[object]]) -> None:
         rows.append([f"no model: random state domain: count ({text.strip()})", n, "", "", ""])
 
 
+def _teach_seeds(quick: bool) -> range:
+    """Seeds of section 0b's random domains: ``--teach-seeds A:B``, else 0-9 (0-2 quick)."""
+    if "--teach-seeds" in sys.argv:
+        lo, hi = sys.argv[sys.argv.index("--teach-seeds") + 1].split(":")
+        return range(int(lo), int(hi))
+    return range(3 if quick else 10)
+
+
 def teaching(quick: bool, rows: list[list[object]]) -> None:
     """Section 0b: Domain.teaching_set() on the issue's domains and on random ones."""
     import time
@@ -204,7 +213,7 @@ def teaching(quick: bool, rows: list[list[object]]) -> None:
     ] + [
         (f"random {n} actions, seed {seed}", random_state_spec(n, random.Random(seed)))
         for n in (30, 60, 100)
-        for seed in range(3 if quick else 10)
+        for seed in _teach_seeds(quick)
     ]:
         cases.append((label, lambda s=spec: Domain.from_dict(s)))
     times: dict[str, list[float]] = {}
