@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import itertools
 import random
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -255,43 +255,28 @@ class _Requirements:
             orders.append(tuple(ranked))
         return bits, tuple(orders)
 
-    def r_ok(self, sigs: Sequence[int]) -> bool:
-        """Every r-group both ways, every r-group in an r-group once against it."""
-        if not self.rnodes:
-            return True
+    def r_short(self, sigs: Sequence[int]) -> int:
+        """How many r-groups the direction bits `sigs` show one way only, plus how
+        many r-groups in an r-group they never run against it (0: all shown)."""
         every = (1 << len(self.rnodes)) - 1
         anded = every
         ored = 0
         for b in sigs:
             anded &= b
             ored |= b
-        if anded != 0 or ored != every:
-            return False
+        short = bin(anded).count("1") + bin(every & ~ored).count("1")
         for c, p in self.pairs:
-            rel = {(b >> c & 1) ^ (b >> p & 1) for b in sigs}
-            if len(rel) < 2:
-                return False
-        return True
+            short += len({(b >> c & 1) ^ (b >> p & 1) for b in sigs}) < 2
+        return short
+
+    def r_ok(self, sigs: Sequence[int]) -> bool:
+        """Every r-group both ways, every r-group in an r-group once against it."""
+        return self.r_short(sigs) == 0
 
 
 def _prime(orders: Sequence[tuple[int, ...]]) -> bool:
     """No block of 2..k-1 children kept together in every order."""
-    k = len(orders[0])
-    if k < 3:
-        return True
-    first = orders[0]
-    where = [[0] * k for _ in orders]
-    for o, order in zip(where, orders):
-        for i, c in enumerate(order):
-            o[c] = i
-    for size in range(2, k):
-        for start in range(k - size + 1):
-            block = first[start : start + size]
-            if all(
-                max(w[c] for c in block) - min(w[c] for c in block) == size - 1 for w in where[1:]
-            ):
-                return False
-    return True
+    return next(_kept_blocks(orders), None) is None
 
 
 def _teaches(req: _Requirements, sigs: Sequence[tuple[int, tuple[tuple[int, ...], ...]]]) -> bool:
@@ -490,21 +475,24 @@ def _fix_orders(tree: object, fixed: dict[int, list[int]]) -> TEM:
 
 def _blocks_kept(orders: Sequence[tuple[int, ...]]) -> list[frozenset[int]]:
     """Blocks of 2..k-1 children contiguous in every order (what still needs breaking)."""
+    return list(_kept_blocks(orders))
+
+
+def _kept_blocks(orders: Sequence[tuple[int, ...]]) -> Iterator[frozenset[int]]:
+    """The blocks of :func:`_blocks_kept`, one at a time (smallest first)."""
     k = len(orders[0])
     first = orders[0]
     where = []
-    for order in orders:
+    for order in orders[1:]:  # the first order keeps each of its runs together
         w = [0] * k
         for i, c in enumerate(order):
             w[c] = i
         where.append(w)
-    kept = []
     for size in range(2, k):
         for start in range(k - size + 1):
             block = first[start : start + size]
             if all(max(w[c] for c in block) - min(w[c] for c in block) == size - 1 for w in where):
-                kept.append(frozenset(block))
-    return kept
+                yield frozenset(block)
 
 
 def _breaks(order: Sequence[int], blocks: Sequence[frozenset[int]]) -> int:
@@ -602,17 +590,9 @@ def _shortfall(req: _Requirements, sigs: Sequence[tuple[int, tuple[tuple[int, ..
     >>> _shortfall(req, [one, two, req.signature("b a d e c".split())])
     0
     """
-    every = (1 << len(req.rnodes)) - 1
-    anded, ored = every, 0
-    for b, _ in sigs:
-        anded &= b
-        ored |= b
-    short = bin(anded).count("1") + bin(every & ~ored).count("1")
-    for c, p in req.pairs:
-        short += len({(b >> c & 1) ^ (b >> p & 1) for b, _ in sigs}) < 2
+    short = req.r_short([b for b, _ in sigs])
     for j in range(len(req.unodes)):
-        if len(sigs[0][1][j]) > 2:
-            short += len(_blocks_kept([s[1][j] for s in sigs]))
+        short += len(_blocks_kept([s[1][j] for s in sigs]))
     return short
 
 
