@@ -1084,6 +1084,9 @@ class TeachingSession:
         If `first_demo` is an empty model.
     DomainError
         If the domain's actions are not the session's.
+    TypeError
+        If `domain` is not a :class:`~templan.Domain` (a name such as
+        ``"tea"``: load it with :func:`templan.load_domain`).
 
     See Also
     --------
@@ -1412,10 +1415,9 @@ class TeachingSession:
             return
         fact.valid = valid
         try:
-            self._rebuild()
+            self._rebuild()  # raises before it changes anything
         except TemplanError:
             fact.valid = not valid
-            self._rebuild()
             raise
         self._set_history(fact)
 
@@ -1432,17 +1434,18 @@ class TeachingSession:
             if f.valid:
                 model.add(f.plan)
         tree = model._require()
+        for f in self._facts:  # validate before changing anything
+            if not f.valid and model.accepts(f.plan):
+                raise TemplanError(
+                    f"the answers contradict each other: the plan of question {f.number}"
+                    " is answered invalid but follows from the valid ones"
+                )
         self._model = model
         self._tree = tree
         self._flip = _flips(tree)
         self._index = _Index()
         for f in self._facts:
             if not f.valid:
-                if model.accepts(f.plan):
-                    raise TemplanError(
-                        f"the answers contradict each other: the plan of question {f.number}"
-                        " is answered invalid but follows from the valid ones"
-                    )
                 search = f.question is not None and f.question.kind in _SEARCH_KINDS
                 self._index.add(f.plan, tree, self._flip, search and self._domain is None)
         self._asked = {f.plan for f in self._facts}
@@ -2289,8 +2292,14 @@ def _reworded(question: Question, plan: tuple[str, ...]) -> Question:
 
 
 def _check_domain(domain: Domain, tree: Tree, shown: Sequence[tuple[str, ...]]) -> None:
+    from .domain import Domain
     from .errors import DomainError
 
+    if not isinstance(domain, Domain):
+        hint = ""
+        if isinstance(domain, str):
+            hint = f" (load it first: templan.load_domain({domain!r}))"
+        raise TypeError(f"domain= takes a templan.Domain, not {type(domain).__name__}{hint}")
     names = set(tree.names)
     mine = set(domain.actions)
     if names != mine:

@@ -1254,7 +1254,7 @@ def plans(model: str, limit: int | None, compact: bool, as_json: bool) -> None:
     tem = source.model
     total = tem.count()
     iterator: Iterable[Sequence[str]] = tem.plans()
-    if limit is not None:
+    if limit is not None and limit < sys.maxsize:  # a larger limit is no limit (islice refuses it)
         iterator = itertools.islice(iterator, limit)
         total = min(total, limit)
     _print_plans(iterator, compact, as_json, total if total < 2**62 else None)

@@ -153,7 +153,11 @@ class DemoError(TemplanError, ValueError):
         where = (", ".join(parts) + ": ") if parts else ""
         what = reason
         if action is not None:
-            what += f" {short_repr(action)}"
+            # The action right after what is wrong: "repeated action 'a' (first at position 0)".
+            head, paren, tail = reason.partition(" (")
+            if not head.endswith(("action", "name")):
+                head, paren, tail = reason, "", ""
+            what = f"{head} {short_repr(action)}" + (paren + tail if paren else "")
         message = where + what
         if hint:
             message += f" ({hint})"

@@ -1982,7 +1982,8 @@ def read_model(spec: str, *, compact: bool = False) -> ModelSource:
 
     from .model import TEM
 
-    is_file = spec == "-" or os.path.isfile(spec)
+    # A file, or a pipe such as /dev/stdin or a shell's <(...): anything but a folder.
+    is_file = spec == "-" or (os.path.exists(spec) and not os.path.isdir(spec))
     if not is_file:
         if _BRACKETS & set(spec):
             return ModelSource(
@@ -2044,11 +2045,11 @@ def read_model(spec: str, *, compact: bool = False) -> ModelSource:
 def _read_domain(spec: str, label: str, text: str | None) -> ModelSource:
     from .domain import load_domain
 
-    if spec == "-":
-        import io
+    if spec == "-" or (text is not None and not is_regular_file(spec)):
+        import io  # a pipe cannot be read twice: load the text already read
 
         stream = io.StringIO(text if text is not None else _read_all(spec))
-        stream.name = "<stdin>"
+        stream.name = "<stdin>" if spec == "-" else spec
         domain = load_domain(stream)
     else:
         domain = load_domain(spec)

@@ -387,6 +387,33 @@ def test_revise_rebuilds_and_refuses_contradictions() -> None:
         session.revise(1, "yes")  # type: ignore[arg-type]
 
 
+def test_a_revise_that_fails_changes_nothing() -> None:
+    # Contradictory answers, then a revise the others rule out: the session
+    # stays as it was (the model used to be left rebuilt for the revise).
+    session = TeachingSession(["a1", "a2", "a0"])
+    for answer in (False, True, False, False, False):  # reverse, reorder, confirm, recheck, reorder
+        session.propose()
+        session.answer(answer)
+    session.revise(5, True)
+    session.propose()
+    session.answer(True)
+    session.add_demo(["a1", "a2", "a0"])
+    for _ in range(2):
+        session.propose()
+        session.answer(True)
+    before = (str(session.model), session.history, session.rejected, session.demos)
+    question = session.propose()
+    with pytest.raises(TemplanError, match="contradict each other"):
+        session.revise(3, True)
+    assert (str(session.model), session.history, session.rejected, session.demos) == before
+    assert session.propose() is question
+
+
+def test_a_domain_that_is_not_a_domain_is_refused() -> None:
+    with pytest.raises(TypeError, match=r"domain= takes a templan\.Domain"):
+        TeachingSession(["a", "b"], domain="tea")  # type: ignore[arg-type]
+
+
 # -- demos asked for -------------------------------------------------------------------------
 def test_a_long_first_demo_makes_the_session_ask_for_a_demo() -> None:
     names = [f"a{i}" for i in range(30)]
@@ -639,7 +666,7 @@ def test_answer_errors_leave_the_session_unchanged() -> None:
 def test_bad_first_demos() -> None:
     with pytest.raises(DemoError, match="bare string"):
         TeachingSession("a b c")  # type: ignore[arg-type]
-    with pytest.raises(DemoError, match=r"position 1: repeated action \(first at position 0\) 'a'"):
+    with pytest.raises(DemoError, match=r"position 1: repeated action 'a' \(first at position 0\)"):
         TeachingSession(["a", "a"])
     with pytest.raises(DemoError, match="empty"):
         TeachingSession([])

@@ -510,7 +510,7 @@ def test_commas_separate_two_names(text: str, reason: str, position: int) -> Non
 
 
 def test_names_starting_with_a_hash_are_refused(tmp_path: Path) -> None:
-    with pytest.raises(DemoError, match=r"position 1: bad action name \(a name cannot start"):
+    with pytest.raises(DemoError, match=r"position 1: bad action name '#b' \(a name cannot start"):
         learn([["a", "#b"]])
     assert str(learn([["a", "b#1"]])) == "<a b#1>"
     with pytest.raises(NotationError, match="cannot start with '#'"):
@@ -658,6 +658,43 @@ def test_outputs_write_through_a_fifo(tmp_path: Path, demos: Path) -> None:
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
     assert leftovers(tmp_path) == []
 
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [("<{a b} c>\n", "2"), ("actions:\n  a: {}\n  b: {after: [a]}\n", "2")],
+    ids=["notation", "domain"],
+)
+def test_a_model_read_from_a_fifo(tmp_path: Path, text: str, expected: str) -> None:
+    # templan count <(templan learn ...): the model is a pipe, not a regular
+    # file, and can be read only once (it used to be "no such file").
+    fifo = tmp_path / "model"
+    os.mkfifo(fifo)
+    writer = threading.Thread(target=lambda: fifo.write_text(text), daemon=True)
+    writer.start()
+    try:
+        result = run("count", str(fifo))
+    finally:
+        if writer.is_alive():  # not read: unblock the writer
+            with open(fifo, "rb") as handle:
+                handle.read()
+        writer.join(timeout=30)
+    assert result.exit_code == 0, result.stderr
+    assert result.stdout == expected + "\n"
+
+
+def test_an_empty_device_as_a_model_is_an_empty_file() -> None:
+    assert one_error_line(run("count", os.devnull)) == (
+        f"templan: error: {os.devnull}: the file is empty (expected a model)"
+    )
+
+
+
+def test_a_limit_beyond_sys_maxsize_is_no_limit() -> None:
+    # itertools.islice refuses a stop above sys.maxsize: it was an internal error.
+    huge = str(10**30)
+    assert run("plans", "<{a b} c>", "--limit", huge).stdout == "a b c\nb a c\n"
+    assert len(run("domain", "plans", "tea", "--limit", huge).stdout.splitlines()) == 24
+    assert len(list(load_domain("tea").plans(limit=10**30))) == 24
 
 def test_a_full_device_names_the_file() -> None:
     # Linux's /dev/full answers every write with ENOSPC.

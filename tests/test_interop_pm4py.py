@@ -222,7 +222,8 @@ def test_from_event_log_errors() -> None:
     frame = pd.DataFrame(
         {"case:concept:name": ["x", "x", "y", "y", "y"], "concept:name": list("abaab")}
     )
-    with pytest.raises(DemoError, match=r"demo 2, position 1: repeated action.*'a' \(case 'y'\)"):
+    expected = r"demo 2, position 1: repeated action 'a' \(first at .*\) \(case 'y'\)"
+    with pytest.raises(DemoError, match=expected):
         from_event_log(frame)
     with pytest.raises(KeyError, match="no column 'activity'"):
         from_event_log(frame, activity_key="activity")

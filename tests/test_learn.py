@@ -268,7 +268,7 @@ def test_not_iterable() -> None:
     ("demos", "pattern"),
     [
         ([[]], "demo 1: empty demo"),
-        ([["a", "b", "a"]], r"demo 1, position 2: repeated action \(first at position 0\) 'a'"),
+        ([["a", "b", "a"]], r"demo 1, position 2: repeated action 'a' \(first at position 0\)"),
         ([["a", ""]], "demo 1, position 1: bad action name"),
         ([["a", "b c"]], "position 1: bad action name"),
         ([["a", "<b>"]], "position 1: bad action name"),

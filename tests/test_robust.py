@@ -745,6 +745,7 @@ def test_chance_level_machinery() -> None:
         ({"floating": ["a", "b", "phone"]}, DemoError, "at least two core actions"),
         ({"outliers": -1}, ValueError, "outliers"),
         ({"outliers": 1.5}, ValueError, "outliers"),
+        ({"floating": 1}, ValueError, "floating must be 'auto', None or a list"),
     ],
 )
 def test_learn_robust_option_errors(kwargs: dict[str, object], error: type, match: str) -> None:
@@ -757,6 +758,11 @@ def test_learn_robust_more_option_errors() -> None:
     demos = ["a b c".split()]
     with pytest.raises(ValueError, match="alpha"):
         learn_robust(demos, alpha=0)
+    with pytest.raises(ValueError, match="alpha"):
+        learn_robust(demos, alpha="0.01")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="optional must be None, 'auto' or a list"):
+        learn_variants(demos, optional=1)  # type: ignore[arg-type]
+    assert len(learn_variants(demos * 2, optional=iter(["c"]))) == 1  # any iterable, read once
     with pytest.raises(ValueError, match="scope"):
         learn_robust(demos, scope="everywhere")
     with pytest.raises(ValueError, match="max_floating"):
@@ -1137,7 +1143,7 @@ def test_variants_errors() -> None:
     with pytest.raises(DemoError, match="no demos"):
         learn_variants([])
     with pytest.raises(
-        DemoError, match=r"demo 2, position 1: repeated action \(first at position 0\) 'a'"
+        DemoError, match=r"demo 2, position 1: repeated action 'a' \(first at position 0\)"
     ):
         learn_variants([list("ab"), list("aa")])
     with pytest.raises(DemoError, match="demo 1: empty demo"):

@@ -234,7 +234,7 @@ def test_two_worker_processes() -> None:
             same_model(learn_dask(demos, scheduler=c, partitions=6), learn(demos))
             report = check_log(model, bad, engine="dask", scheduler=c, partitions=5)
             assert report == check_log(model, bad)
-            with pytest.raises(DemoError, match=r"demo 1, position 1: repeated action \(first"):
+            with pytest.raises(DemoError, match=r"demo 1, position 1: repeated action 'a' \(first"):
                 learn_dask([list("aa"), list("ab")], scheduler=c)
     finally:
         faulthandler.cancel_dump_traceback_later()
@@ -481,7 +481,7 @@ def test_log_errors(tmp_path: Path) -> None:
     with pytest.raises(DemoError, match=r"case 'c2', position 1: unknown action 'c'"):
         learn_dask(bad, scheduler=SYNC)
     bad.write_text("case:concept:name,concept:name\nc1,a\nc1,a\nc2,a\n")
-    with pytest.raises(DemoError, match=r"case 'c1', position 1: repeated action \(first"):
+    with pytest.raises(DemoError, match=r"case 'c1', position 1: repeated action 'a' \(first"):
         learn_dask(bad, scheduler=SYNC, partitions=2)
 
 

@@ -220,7 +220,7 @@ def test_actions_of_a_new_task() -> None:
     state = client.get("/api/state").json()
     assert state["actions"] == [] and state["can_set_actions"]
     error = error_of(post(client, "/api/actions", {"actions": ["pick", "pick"]}), 422)
-    assert error["message"] == "position 1: repeated action (first at position 0) 'pick'"
+    assert error["message"] == "position 1: repeated action 'pick' (first at position 0)"
     error = error_of(post(client, "/api/actions", {"actions": ["pick up"]}), 422)
     assert "bad action name" in error["message"]
     error = error_of(post(client, "/api/demos", {"demo": ["a"]}), 409)

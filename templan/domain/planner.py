@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import itertools
 import random
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING
 
@@ -435,7 +436,7 @@ class _Engine:
         if self.zero:
             return iter(())
         it = self._state_plans(budget) if self.has_state else self._order_plans()
-        if limit is not None:
+        if limit is not None and limit < sys.maxsize:  # larger is no limit (islice refuses it)
             return itertools.islice(it, limit)
         return it
 

@@ -613,7 +613,12 @@ def learn_robust(
     from ..learn import learn
 
     if floating is not None and not isinstance(floating, str):
-        floating = list(floating)
+        try:
+            floating = list(floating)
+        except TypeError:
+            raise ValueError(
+                f"floating must be 'auto', None or a list of action names, not {floating!r}"
+            ) from None
     if isinstance(floating, str) and floating != "auto":
         raise ValueError(
             f"floating must be 'auto', None or a list of action names, not {floating!r}"
@@ -621,7 +626,7 @@ def learn_robust(
         )
     if isinstance(outliers, bool) or not isinstance(outliers, int) or outliers < 0:
         raise ValueError(f"outliers must be an int >= 0, not {outliers!r}")
-    if not 0 < alpha < 1:
+    if not isinstance(alpha, (int, float)) or isinstance(alpha, bool) or not 0 < alpha < 1:
         raise ValueError(f"alpha must be in (0, 1), not {alpha!r}")
     if not min_bits >= 0:
         raise ValueError(f"min_bits must be >= 0, not {min_bits!r}")

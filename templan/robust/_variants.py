@@ -306,6 +306,13 @@ def learn_variants(
             f"optional must be None, 'auto' or a list of action names, not {optional!r}"
             f" (did you mean [{optional!r}]?)"
         )
+    if optional is not None and not isinstance(optional, str):
+        try:
+            optional = list(optional)
+        except TypeError:
+            raise ValueError(
+                f"optional must be None, 'auto' or a list of action names, not {optional!r}"
+            ) from None
     items = materialize(demos)
     if not items:
         raise DemoError("no demos: learning needs at least one demonstration")
