@@ -504,6 +504,11 @@ class TEM:
         rng : random.Random, optional
             Source of randomness; a fresh unseeded one if omitted.
 
+        Raises
+        ------
+        TypeError
+            If `rng` is not a random generator (a seed: ``random.Random(7)``).
+
         Examples
         --------
         >>> import random

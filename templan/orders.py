@@ -189,14 +189,36 @@ def _plans(tree: Tree) -> Iterator[tuple[str, ...]]:
             return
 
 
+def check_rng(rng: object, what: str) -> random.Random:
+    """`rng`, or a fresh ``random.Random()`` for None; a `TypeError` for anything else.
+
+    A seed passed for the generator (``model.sample(7)``) used to fail deep
+    inside with "'int' object has no attribute 'random'".
+
+    Examples
+    --------
+    >>> check_rng(7, "sample")
+    Traceback (most recent call last):
+      ...
+    TypeError: sample(rng) takes a random.Random, such as random.Random(7), not int
+    """
+    if rng is None:
+        return random.Random()
+    if not callable(getattr(rng, "random", None)):
+        hint = f"random.Random({rng})" if isinstance(rng, int) else "random.Random(0)"
+        raise TypeError(
+            f"{what}(rng) takes a random.Random, such as {hint}, not {type(rng).__name__}"
+        )
+    return rng  # type: ignore[return-value]
+
+
 def sample(model: TEM, rng: random.Random | None = None) -> tuple[str, ...]:
     """A plan drawn uniformly from the valid plans of `model`. O(n).
 
     See :meth:`TEM.sample`.
     """
     tree = model._require()
-    if rng is None:
-        rng = random.Random()
+    rng = check_rng(rng, "sample")
     kind, children = tree.kind, tree.children
     order: list[Sequence[int] | None] = [None] * len(kind)
     rand = rng.random

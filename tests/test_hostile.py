@@ -688,13 +688,21 @@ def test_an_empty_device_as_a_model_is_an_empty_file() -> None:
     )
 
 
-
 def test_a_limit_beyond_sys_maxsize_is_no_limit() -> None:
     # itertools.islice refuses a stop above sys.maxsize: it was an internal error.
     huge = str(10**30)
     assert run("plans", "<{a b} c>", "--limit", huge).stdout == "a b c\nb a c\n"
     assert len(run("domain", "plans", "tea", "--limit", huge).stdout.splitlines()) == 24
     assert len(list(load_domain("tea").plans(limit=10**30))) == 24
+
+
+@pytest.mark.parametrize("sampler", [parse("<{a b} c>"), load_domain("tea")], ids=["TEM", "Domain"])
+def test_sample_with_a_seed_for_the_generator(sampler: TEM | Domain) -> None:
+    # model.sample(7): "'int' object has no attribute 'random'" from deep inside.
+    with pytest.raises(TypeError, match=r"takes a random\.Random, such as random\.Random\(7\)"):
+        sampler.sample(7)  # type: ignore[arg-type]
+    assert sampler.sample(random.Random(7)) == sampler.sample(random.Random(7))
+
 
 def test_a_full_device_names_the_file() -> None:
     # Linux's /dev/full answers every write with ENOSPC.

@@ -531,6 +531,8 @@ class Domain:
             If the domain has no valid plan.
         BudgetExceededError
             If the budget runs out.
+        TypeError
+            If `rng` is not a random generator (a seed: ``random.Random(7)``).
 
         Notes
         -----
@@ -548,10 +550,11 @@ class Domain:
         >>> d.sample(random.Random(1)) in set(d.plans())
         True
         """
+        from ..orders import check_rng
         from .budget import Budget
 
         return self._engine().sample(
-            rng or random.Random(), Budget("sample", max_states, max_seconds)
+            check_rng(rng, "sample"), Budget("sample", max_states, max_seconds)
         )
 
     def planner(
