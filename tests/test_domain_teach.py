@@ -148,17 +148,31 @@ def test_large_domain_without_demonstrations() -> None:
     assert _with_model(domain, taught.model).count() == domain.count()
 
 
-@pytest.mark.parametrize("seed", [27, 37])
+@pytest.mark.parametrize("seed", [27, 37, 75, 208])
 def test_random_30_action_domains_reach_the_bound(seed: int) -> None:
-    # Both needed 4 valid demos before the demos were redrawn for what the
-    # others leave unshown (and u-group wishes offered more than two orders):
-    # 3 is the fewest without preconditions, so 3 is proven minimal.
+    # 27 and 37 needed 4 valid demos before the demos were redrawn for what the
+    # others leave unshown (and u-group wishes offered more than two orders);
+    # 75 and 208 needed 5 and 6 before a kept block of u-group children could
+    # be wished broken on its own (two precedences) rather than by fixing the
+    # order of every child: 3 is the fewest without preconditions, so 3 is
+    # proven minimal.
     domain = random_state_domain(30, random.Random(seed))
     taught = domain.teaching_set()
     assert all(domain.validate(p) for p in taught)
     assert templan.learn(list(taught)) == taught.model
     assert len(taught) == len(taught.model.teaching_set()) == 3
     assert taught.minimal
+
+
+def test_with_model_adds_precedences() -> None:
+    from templan.domain.teach import _with_model
+
+    domain = Domain.from_dict({"actions": {"a": {}, "b": {}, "c": {}}, "model": "[a b c]"})
+    assert domain.count() == 6
+    ordered = _with_model(domain, domain.model, [("a", "c"), ("c", "b")])
+    assert ordered.count() == 1
+    assert list(ordered.plans()) == [("a", "c", "b")]
+    assert domain.count() == 6  # the domain itself is unchanged
 
 
 def test_teaching_takes_a_budget() -> None:

@@ -45,8 +45,8 @@ from __future__ import annotations
 import itertools
 import random
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
 
 from .._tree import LEAF, R, S, U
 from ..errors import TemplanError
@@ -168,14 +168,24 @@ def teaching_set(
     return DomainTeachingSet(best, target, unshown, minimal)
 
 
-def _with_model(domain: Domain, model: TEM) -> Domain:
-    """The same domain with another model (no demonstrations)."""
+def _with_model(domain: Domain, model: TEM, after: Sequence[tuple[str, str]] = ()) -> Domain:
+    """The same domain with another model (no demonstrations) and, optionally,
+    more precedences: each ``(before, then)`` pair makes ``then`` run after ``before``."""
     from .core import Domain
 
+    actions = domain._actions
+    if after:
+        more: dict[str, list[str]] = {}
+        for before, then in after:
+            more.setdefault(then, []).append(before)
+        actions = {
+            name: replace(a, after=a.after + tuple(more[name])) if name in more else a
+            for name, a in actions.items()
+        }
     return Domain(
         name=domain.name,
         model=model,
-        actions=domain._actions,
+        actions=actions,
         initial=sorted(domain.initial),
         goal=sorted(domain.goal),
     )
@@ -495,6 +505,13 @@ def _kept_blocks(orders: Sequence[tuple[int, ...]]) -> Iterator[frozenset[int]]:
                 yield frozenset(block)
 
 
+def _keeps(children: Sequence[int], order: Sequence[int], block: frozenset[int]) -> bool:
+    """Does `order` (of the nodes `children`) run the children at indices `block` together?"""
+    pos = {c: i for i, c in enumerate(order)}
+    at = [pos[children[i]] for i in block]
+    return max(at) - min(at) == len(at) - 1
+
+
 def _breaks(order: Sequence[int], blocks: Sequence[frozenset[int]]) -> int:
     """How many of `blocks` are not contiguous in `order`."""
     pos = {c: i for i, c in enumerate(order)}
@@ -648,10 +665,13 @@ def _next_demo(
     With `last` (the demo that should complete the fewest possible), a refused
     u-group wish tries every order on offer, not only the best two, and
     refused wishes are tried again first: the set falls short without them.
+    If it still falls short, the demo is drawn again with each block of
+    u-group children the others keep together wished broken on its own
+    (:func:`_block_wishes`), and the one that leaves less unshown is kept.
     """
     tree = req.tree
     kids = tree.children
-    wishes: list[tuple[int, list[list[int]]]] = []
+    wishes: list[tuple[object, list[list[Any]]]] = []
     for v, d in _last_directions(req, [s[0] for s in sigs], rng).items():
         order = list(kids[v][::-1] if d else kids[v])  # type: ignore[index, arg-type]
         wishes.append((v, [order]))
@@ -665,10 +685,28 @@ def _next_demo(
             wishes.append((v, [[children[i] for i in o] for o in options]))
     rng.shuffle(wishes)
 
-    def feasible(fixed: dict[int, list[int]]) -> _Engine | None:
-        budget.spend()
-        sub = _with_model(domain, _fix_orders(tree, fixed))._engine()
-        return sub if sub.count(budget) else None
+    seen: dict[tuple[frozenset[object], frozenset[object]], _Engine | None] = {}
+
+    def feasible(fixed: dict[object, list[Any]]) -> _Engine | None:
+        orders = {v: o for v, o in fixed.items() if isinstance(v, int)}
+        pairs: set[tuple[str, str]] = set()
+        for key, option in fixed.items():
+            if isinstance(key, int):
+                continue
+            assert isinstance(key, tuple)  # ("apart", group, block): see _block_wishes
+            group: int = key[1]
+            block: frozenset[int] = key[2]
+            if group in orders:  # its order is wished already: it breaks the block or not
+                if _keeps(kids[group], orders[group], block):  # type: ignore[arg-type]
+                    return None
+                continue
+            pairs.update(option)
+        memo = (frozenset((v, tuple(o)) for v, o in orders.items()), frozenset(pairs))
+        if memo not in seen:
+            budget.spend()
+            sub = _with_model(domain, _fix_orders(tree, orders), sorted(pairs))._engine()
+            seen[memo] = sub if sub.count(budget) else None
+        return seen[memo]
 
     fixed, sub = _grant(wishes, feasible)
     for _ in range(2 if last else 0):  # a wish refused after others may go first instead
@@ -682,24 +720,94 @@ def _next_demo(
     if sub is None:
         sub = feasible(fixed)
         assert sub is not None  # the empty wish list leaves the target's valid plans
-    return _apart(sub, demos, rng, budget)
+    demo = _apart(sub, demos, rng, budget)
+    if not last:
+        return demo
+    short = _shortfall(req, [*sigs, req.signature(demo)])
+    if not short:
+        return demo
+    # Still short: wish each block the others keep broken on its own, on top of
+    # the wishes granted, and keep the demo that leaves less unshown.
+    apart = _block_wishes(req, sigs, rng)
+    if not apart:
+        return demo
+    fixed, sub = _grant(apart, feasible, fixed, sub)
+    assert sub is not None
+    other = _apart(sub, demos, rng, budget)
+    return other if _shortfall(req, [*sigs, req.signature(other)]) < short else demo
+
+
+def _block_wishes(
+    req: _Requirements,
+    sigs: Sequence[tuple[int, tuple[tuple[int, ...], ...]]],
+    rng: random.Random,
+    per_group: int = 12,
+    options: int = 4,
+) -> list[tuple[object, list[list[Any]]]]:
+    """Wishes that break, one block at a time, what the demos keep together.
+
+    A block of a u-group's children that every demo so far keeps together
+    is broken by any order that runs another child between two of its
+    members: two precedences (``x`` before ``c`` before ``y``, between an
+    action of each: siblings run whole, so one action stands for its
+    child).  That asks far less of the preconditions than fixing the order
+    of every child: it is wished after the orders, so it counts where no
+    wished order is granted (more than six children, or every wished order
+    refused with the others granted).  Each wish is one block, smallest
+    first, with a few such choices of ``x``, ``c`` and ``y``; only the demo
+    that should complete the fewest possible, and only when drawn without
+    them it leaves something unshown (each refused wish costs a count).
+
+    >>> from templan import parse
+    >>> req = _Requirements(parse("[a b c d]"))
+    >>> sigs = [req.signature("a b c d".split()), req.signature("b a d c".split())]
+    >>> [sorted(key[2]) for key, _ in _block_wishes(req, sigs, random.Random(0))]
+    [[0, 1], [2, 3]]
+    """
+    tree = req.tree
+    kind, kids, names = tree.kind, tree.children, tree.names
+    out: list[tuple[object, list[list[Any]]]] = []
+    for j, v in enumerate(req.unodes):
+        children = kids[v]
+        assert children is not None
+        rep = []
+        for c in children:  # an action of each child: its first leaf
+            while kind[c] != LEAF:
+                c = kids[c][0]  # type: ignore[index]
+            rep.append(names[c])
+        k = len(children)
+        for block in itertools.islice(_kept_blocks([s[1][j] for s in sigs]), per_group):
+            inside = sorted(block)
+            outside = [c for c in range(k) if c not in block]
+            choices: list[list[Any]] = []
+            for _ in range(options):
+                x, y = rng.sample(inside, 2)
+                c = rng.choice(outside)
+                choice = [(rep[x], rep[c]), (rep[c], rep[y])]
+                if choice not in choices:
+                    choices.append(choice)
+            out.append((("apart", v, block), choices))
+    return out
 
 
 def _grant(
-    wishes: Sequence[tuple[int, list[list[int]]]],
-    feasible: Callable[[dict[int, list[int]]], _Engine | None],
-) -> tuple[dict[int, list[int]], _Engine | None]:
+    wishes: Sequence[tuple[object, list[list[Any]]]],
+    feasible: Callable[[dict[object, list[Any]]], _Engine | None],
+    granted: dict[object, list[Any]] | None = None,
+    engine: _Engine | None = None,
+) -> tuple[dict[object, list[Any]], _Engine | None]:
     """Grant `wishes` in their order while a valid plan keeps every granted one.
 
     The result is what granting the wishes one at a time gives (each wish
     its first feasible option, in order), found by halves: a run of wishes
     whose first options are feasible together is granted with one count, so
     a few conflicting wishes among many cost O(conflicts * log(wishes))
-    counts instead of one per wish.  Returns the granted orders and the
+    counts instead of one per wish.  Wishes are granted on top of `granted`
+    (whose engine is `engine`, if known).  Returns the granted wishes and the
     engine of the last feasible check (None when it is not known).
     """
-    fixed: dict[int, list[int]] = {}
-    last: _Engine | None = None
+    fixed: dict[object, list[Any]] = dict(granted or {})
+    last = engine
     # A stack of runs (lo, hi) of wishes still to grant, leftmost on top.
     stack = [(0, len(wishes))]
     while stack:
