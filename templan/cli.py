@@ -991,8 +991,11 @@ def _check_plans(
 ) -> None:
     """Shared body of ``check`` and ``domain validate``: print verdicts, exit 0 or 1."""
     if "-" in words:
-        stdin = _stream("stdin")
-        plans = list(read_demo_lines(stdin, compact=compact, path="<stdin>"))
+        from .readers import _text_lines
+
+        # Decoded as `learn -` does: bytes that are not UTF-8 are bad input, not actions.
+        lines = (text for _, text in _text_lines("-", None))
+        plans = list(read_demo_lines(lines, compact=compact, path="<stdin>"))
         if not plans:
             raise UserError("<stdin>: no plans (one plan a line, # comments)")
         results = [(line, judge(plan)) for line, plan in plans]
@@ -1003,8 +1006,8 @@ def _check_plans(
             for line, r in results:
                 if r.ok:
                     out.append(f"<stdin>:{line}: OK")
-                else:
-                    out.extend(f"<stdin>:{line}: {p}" for p in r.problems)
+                else:  # the lines of one plan's verdict, as `check MODEL PLAN` prints them
+                    out.extend(f"<stdin>:{line}: {text}" for text in str(r).splitlines())
             _echo_lines(out)
         if not all(r.ok for _, r in results):
             ctx.exit(EXIT_NO)

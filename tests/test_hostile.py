@@ -674,10 +674,12 @@ def test_a_model_read_from_a_fifo(tmp_path: Path, text: str, expected: str) -> N
     try:
         result = run("count", str(fifo))
     finally:
-        if writer.is_alive():  # not read: unblock the writer
-            with open(fifo, "rb") as handle:
-                handle.read()
-        writer.join(timeout=30)
+        # Never blocks, and frees a writer still waiting for a reader.
+        fd = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)
+        try:
+            writer.join(timeout=30)
+        finally:
+            os.close(fd)
     assert result.exit_code == 0, result.stderr
     assert result.stdout == expected + "\n"
 
@@ -702,6 +704,23 @@ def test_sample_with_a_seed_for_the_generator(sampler: TEM | Domain) -> None:
     with pytest.raises(TypeError, match=r"takes a random\.Random, such as random\.Random\(7\)"):
         sampler.sample(7)  # type: ignore[arg-type]
     assert sampler.sample(random.Random(7)) == sampler.sample(random.Random(7))
+
+
+@pytest.mark.parametrize("command", [["check", "<{a b} c>"], ["domain", "validate", "tea"]])
+def test_plans_on_stdin_that_are_not_utf8_are_bad_input(command: list[str]) -> None:
+    # They were judged as plans of actions named with surrogates (exit 1).
+    result = run(*command, "-", input=b"a b c\n\xff\xfe c\n")
+    assert one_error_line(result) == (
+        "templan: error: <stdin>:2: not UTF-8 text (byte 0xff at column 1)"
+    )
+
+
+def test_plans_on_stdin_get_the_verdict_of_one_plan() -> None:
+    # The missing actions share one line, as for a plan given as words.
+    result = run("check", "<{a b} c>", "-", input="a b c\nb\n")
+    assert result.exit_code == 1
+    assert result.stdout == "<stdin>:1: OK\n<stdin>:2: missing 2 actions: 'a', 'c'\n"
+    assert run("check", "<{a b} c>", "b").stdout == "missing 2 actions: 'a', 'c'\n"
 
 
 def test_a_full_device_names_the_file() -> None:
