@@ -763,6 +763,8 @@ def test_learn_robust_more_option_errors() -> None:
     with pytest.raises(ValueError, match="optional must be None, 'auto' or a list"):
         learn_variants(demos, optional=1)  # type: ignore[arg-type]
     assert len(learn_variants(demos * 2, optional=iter(["c"]))) == 1  # any iterable, read once
+    with pytest.raises(UnknownActionError, match="unknown action 'cc' \\(did you mean 'c'\\?\\)"):
+        learn_variants([*demos, ["a", "b"]], optional=["cc"])  # a typo kept the variants apart
     with pytest.raises(ValueError, match="scope"):
         learn_robust(demos, scope="everywhere")
     with pytest.raises(ValueError, match="max_floating"):

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from ..check import PlanCheck
-from ..errors import DemoError
+from ..errors import DemoError, UnknownActionError
 from ..learn import check_sequence, validate_names
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -273,6 +273,8 @@ def learn_variants(
     DemoError
         If there is no demo, a demo is a bare string or empty, or repeats an
         action, or has a bad name (naming the demo and position).
+    UnknownActionError
+        If an action named `optional` is in no demo.
     ValueError
         If `optional` is a string other than ``"auto"``.
 
@@ -318,6 +320,11 @@ def learn_variants(
         raise DemoError("no demos: learning needs at least one demonstration")
     names = [validate_names(d, k) for k, d in enumerate(items)]
     sets = [frozenset(d) for d in names]
+    if optional is not None and optional != "auto":
+        known = frozenset().union(*sets)
+        for name in optional:
+            if name not in known:  # a typo would silently keep the variants apart
+                raise UnknownActionError(name, sorted(known))
     if optional == "auto":
         keys: list[object] = list(_components(sets))
     else:
