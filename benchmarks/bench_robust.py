@@ -33,7 +33,10 @@ next actions), half and half.  Every trial is seeded.
   for each recipe, the recordings without errors whose steps are exactly
   the recipe's, the ones that respect the recipe's task graph: how many
   robust learning sets aside or calls floating, and the share of task-graph
-  orders (drawn at random) the plain and the robust model accept.
+  orders (drawn at random) the plain and the robust model accept.  With
+  ``--captaincook-all``, also the recordings annotated with errors (of
+  technique, measurement, timing, ...) whose steps are exactly the recipe's
+  in an order its task graph allows: valid orders too.
 * time: ``learn_robust`` and ``diagnose_demos`` on TESTER and random models.
 """
 
@@ -326,13 +329,14 @@ def timings(quick: bool) -> list[tuple[str, int, float, float, float]]:
 
 # -- real recordings ------------------------------------------------------------------------
 def captaincook_recipes(
-    path: Path,
+    path: Path, errors_too: bool = False
 ) -> list[tuple[str, list[list[str]], dict[str, str], dict[str, set[str]]]]:
     """Per recipe with 3+ usable recordings: (recipe, recordings, step labels, task graph).
 
-    The recordings are those without errors whose steps are exactly the
-    recipe's and respect its task graph, as lists of ``s<step id>``; the
-    graph maps each step id to the ids that must come before it.
+    The recordings are those without errors (with `errors_too`, any) whose
+    steps are exactly the recipe's and respect its task graph, as lists of
+    ``s<step id>``; the graph maps each step id to the ids that must come
+    before it.
     """
     import subprocess
 
@@ -349,7 +353,7 @@ def captaincook_recipes(
 
     errors = json.loads(show("annotation_json/error_annotations.json"))
     steps = json.loads(show("annotation_json/step_annotations.json"))
-    normal = {r["recording_id"] for r in errors if not r["is_error"]}
+    normal = {r["recording_id"] for r in errors if errors_too or not r["is_error"]}
     by_activity: dict[str, list[list[str]]] = {}
     for rid, rec in steps.items():
         if rid not in normal:
@@ -393,11 +397,11 @@ def captaincook_recipes(
     return out
 
 
-def captaincook(path: Path, seed: int) -> list[tuple[object, ...]]:
+def captaincook(path: Path, seed: int, errors_too: bool = False) -> list[tuple[object, ...]]:
     """Per recipe: (recipe, recordings, set aside, floating, plain share, robust share)."""
     rows = []
     rng = random.Random(seed)
-    for recipe, valid, labels, after in captaincook_recipes(path):
+    for recipe, valid, labels, after in captaincook_recipes(path, errors_too):
         plain = learn(valid)
         robust = learn(valid, floating="auto", outliers=1)
         orders = []
@@ -427,6 +431,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer trials")
     parser.add_argument("--captaincook", type=Path, help="a checkout of CaptainCook4D/annotations")
+    parser.add_argument(
+        "--captaincook-all",
+        action="store_true",
+        help="also recordings annotated with errors whose step order the task graph allows",
+    )
     parser.add_argument("--only", help="run one experiment: outliers, floaters, clean, ...")
     parser.add_argument(
         "--seed",
@@ -508,16 +517,17 @@ def main() -> None:
         write_csv("robust_tester", ["demos", "trials", "found", "wrong", "missed"], rows)
 
     if args.captaincook is not None and want("captaincook"):
-        print("\nreal recordings (CaptainCook4D): per recipe")
+        which = "every valid order" if args.captaincook_all else "without errors"
+        print(f"\nreal recordings (CaptainCook4D, {which}): per recipe")
         print(f"  {'recipe':<34} {'rec':>4} {'aside':>6} {'float':>6} {'plain':>6} {'robust':>7}")
-        rows = captaincook(args.captaincook, seed=base + 5)
+        rows = captaincook(args.captaincook, seed=base + 5, errors_too=args.captaincook_all)
         for recipe, n, aside, floating, plain, robust in rows:
             print(f"  {recipe:<34} {n:>4} {aside:>6} {floating:>6} {plain:>6} {robust:>7}")
         total = sum(r[1] for r in rows)  # type: ignore[misc]
         aside = sum(r[2] for r in rows)  # type: ignore[misc]
         print(f"  {len(rows)} recipes, {total} recordings, {aside} set aside")
         write_csv(
-            "robust_captaincook",
+            "robust_captaincook_all" if args.captaincook_all else "robust_captaincook",
             ["recipe", "recordings", "set_aside", "floating", "plain_share", "robust_share"],
             rows,
         )
