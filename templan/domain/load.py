@@ -1148,7 +1148,15 @@ def _decode(data: bytes, path: str) -> str:
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
-        raise _single(f"not UTF-8 text (byte {err.start})", path=path) from None
+        # Where, as the demo readers say it: "byte 9" read as the byte's value.
+        start = data.rfind(b"\n", 0, err.start) + 1
+        line, column = data.count(b"\n", 0, err.start) + 1, err.start - start + 1
+        raise _single(
+            f"not UTF-8 text (byte {data[err.start]:#04x} at column {column})",
+            path=path,
+            line=line,
+            column=column,
+        ) from None
 
 
 def from_dict(data: Mapping[str, Any], *, strict: bool = False) -> Domain:
