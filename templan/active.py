@@ -848,8 +848,10 @@ _SEARCH_KINDS = frozenset({"reverse", "reorder", "split"})
 #: ``k^2 / (k^2 + _HIDDEN_SCALE)`` (even odds at k = 6).
 _HIDDEN_SCALE = 36.0
 #: With a domain: do the counts of the session's models share their subtrees' transfers
-#: (:class:`templan.domain.counting._SharedCounts`)?  Off only to measure and test the
-#: counts made one model at a time.
+#: (:class:`templan.domain.counting._SharedCounts`), and the draws of the questions'
+#: plans too (:func:`_domain_walk`), and is a surely hidden generalisation passed over
+#: before the invalid answers in it are looked up?  Off only to measure and test the
+#: way before: one model at a time.
 _SHARE_COUNTS = True
 #: With a domain: how many generalisations of a hidden one to try.
 _UNSEEN_LOOK = 30
@@ -1084,6 +1086,9 @@ class TeachingSession:
         If `first_demo` is an empty model.
     DomainError
         If the domain's actions are not the session's.
+    TypeError
+        If `domain` is not a :class:`~templan.Domain` (a name such as
+        ``"tea"``: load it with :func:`templan.load_domain`).
 
     See Also
     --------
@@ -1412,10 +1417,9 @@ class TeachingSession:
             return
         fact.valid = valid
         try:
-            self._rebuild()
+            self._rebuild()  # raises before it changes anything
         except TemplanError:
             fact.valid = not valid
-            self._rebuild()
             raise
         self._set_history(fact)
 
@@ -1432,17 +1436,18 @@ class TeachingSession:
             if f.valid:
                 model.add(f.plan)
         tree = model._require()
+        for f in self._facts:  # validate before changing anything
+            if not f.valid and model.accepts(f.plan):
+                raise TemplanError(
+                    f"the answers contradict each other: the plan of question {f.number}"
+                    " is answered invalid but follows from the valid ones"
+                )
         self._model = model
         self._tree = tree
         self._flip = _flips(tree)
         self._index = _Index()
         for f in self._facts:
             if not f.valid:
-                if model.accepts(f.plan):
-                    raise TemplanError(
-                        f"the answers contradict each other: the plan of question {f.number}"
-                        " is answered invalid but follows from the valid ones"
-                    )
                 search = f.question is not None and f.question.kind in _SEARCH_KINDS
                 self._index.add(f.plan, tree, self._flip, search and self._domain is None)
         self._asked = {f.plan for f in self._facts}
@@ -1866,8 +1871,16 @@ class TeachingSession:
         the cover's ``N`` that break no other group).
         """
         tree = self._tree
-        typ, v = witness.cand[0], witness.cand[1]
-        order = _cand_order(tree, witness.cand)
+        cand = witness.cand
+        typ, v = cand[0], cand[1]
+        # Surely hidden first: then no invalid answer lies in it either (every
+        # answer is a valid plan, and every plan of it outside the model breaks
+        # a precedence that every valid plan keeps), so the look-ups find none.
+        first = self._shared_counts is not None
+        if first and self._surely_hidden(cand):
+            self._hide(plan, witness)  # no valid plan of its own, surely: learnt if needed
+            return None
+        order = _cand_order(tree, cand)
         index = self._index
         cuts = frozenset(lo for lo, _ in witness.blocks[1:]) if typ == "A" else frozenset()
         from .robust._diagnose import broken_nodes
@@ -1876,12 +1889,21 @@ class TeachingSession:
         for i in self._order_index().with_order(tree, v, order):
             if non_flip[i] == cuts and all(x == v for x in broken_nodes(tree, pos[i])):
                 return None  # an invalid answer lies in it
-        if _hidden_cover(tree, witness.cand, self._need()):
-            self._hide(plan, witness)  # no valid plan of its own, surely: learnt if needed
+        if not first and _hidden_cover(tree, cand, self._need()):
+            self._hide(plan, witness)
             return None
         cover = self._model.copy()
         cover.add(plan)
         return self._domain_plan(cover, witness)
+
+    def _surely_hidden(self, cand: _Candidate) -> bool:
+        """:func:`_hidden_cover` of `cand` on the current tree, kept per group signature."""
+        tree = self._tree
+        key = (_signature(tree, cand[1]), *cand[:1], *cand[2:])
+        surely = self._hidden_of.get(key)
+        if surely is None:
+            surely = self._hidden_of[key] = _hidden_cover(tree, cand, self._need())
+        return surely
 
     def _hide(self, cover: TEM | tuple[str, ...], witness: _Witness) -> None:
         """Put `cover` (or its plan) aside, and remember its candidate for a grown model."""
@@ -1902,7 +1924,7 @@ class TeachingSession:
         rng = self._rng
         if witness.cand[0] != "C":
             forced = _forced(cover, witness)
-            plan = _domain_walk(domain, forced, rng)
+            plan = _domain_walk(domain, forced, rng, self._shared_counts)
             if plan is not None and plan not in self._asked:
                 return plan
             if plan is None:
@@ -2289,8 +2311,14 @@ def _reworded(question: Question, plan: tuple[str, ...]) -> Question:
 
 
 def _check_domain(domain: Domain, tree: Tree, shown: Sequence[tuple[str, ...]]) -> None:
+    from .domain import Domain
     from .errors import DomainError
 
+    if not isinstance(domain, Domain):
+        hint = ""
+        if isinstance(domain, str):
+            hint = f" (load it first: templan.load_domain({domain!r}))"
+        raise TypeError(f"domain= takes a templan.Domain, not {type(domain).__name__}{hint}")
     names = set(tree.names)
     mine = set(domain.actions)
     if names != mine:
@@ -2698,11 +2726,21 @@ def _forced(cover: TEM, witness: _Witness) -> TEM:
     return parse(text)
 
 
-def _domain_walk(domain: Domain, model: TEM, rng: random.Random) -> tuple[str, ...] | None:
+def _domain_walk(
+    domain: Domain, model: TEM, rng: random.Random, shared: _SharedCounts | None = None
+) -> tuple[str, ...] | None:
     """A plan of `model` valid under `domain`'s preconditions, or None if there is none.
 
-    Drawn uniformly from the valid plans (from the domain's counts).
+    Drawn uniformly from the valid plans (from the domain's counts).  With
+    `shared` (a session's :class:`~templan.domain.counting._SharedCounts`),
+    drawn from the domain's compiled preconditions over `model`'s tree, with
+    the transfers of every subtree counted before in the session
+    (:func:`~templan.domain.counting.sample_tree`), without a `Domain` per model.
     """
+    if shared is not None:
+        from .domain.counting import sample_tree
+
+        return sample_tree(domain._engine(), model._require(), rng, shared)
     here = _with_model(domain, model)
     try:
         return tuple(here.sample(rng))

@@ -355,6 +355,47 @@ def test_counts_with_shared_transfers_equal_counts_alone(seed: int) -> None:
     assert checked > 20 and used > 0
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_sample_tree_draws_as_the_domain_of_the_model(seed: int) -> None:
+    """The compiled preconditions over a model draw the plan its own domain draws.
+
+    With one store shared by many models (as a teaching session draws its
+    questions' plans), from the same random state: the same plan as
+    ``Domain.sample`` of a domain made for the model, or None when it has
+    no valid plan; with state and with precedences only.
+    """
+    from templan.domain.counting import _SharedCounts, sample_tree
+
+    rng = random.Random(700 + seed)
+    drawn = 0
+    for flat in (False, True, False):
+        spec = random_domain(rng, rng.randint(4, 11), flat=False)
+        if "model" not in spec:
+            continue
+        if flat:  # precedences only
+            spec = {
+                "name": "prec",
+                "model": spec["model"],
+                "actions": {a: {"after": v.get("after", [])} for a, v in spec["actions"].items()},
+            }
+        try:
+            base = Domain.from_dict(spec)._engine()
+        except templan.DomainError:
+            continue
+        store = _SharedCounts()
+        for model in _nearby_models(rng, templan.parse(spec["model"]), 10):
+            here = Domain.from_dict({**spec, "model": str(model)})
+            try:
+                want: tuple[str, ...] | None = here.sample(random.Random(seed))
+            except templan.TemplanError:
+                want = None
+            got = sample_tree(base, model._require(), random.Random(seed), store)
+            assert got == want, (spec, str(model))
+            assert sample_tree(base, model._require(), random.Random(seed)) == want
+            drawn += want is not None
+    assert drawn > 10
+
+
 def test_shared_transfers_refuse_other_preconditions() -> None:
     """A store fixed by one domain's preconditions is not used for another's."""
     from templan.domain.counting import _SharedCounts

@@ -388,6 +388,39 @@ def count_tree(base: _Engine, tree: Tree, shared: _SharedCounts | None = None) -
     return _Counter(eng).count()  # type: ignore[arg-type]
 
 
+def sample_tree(
+    base: _Engine, tree: Tree, rng: random.Random, shared: _SharedCounts | None = None
+) -> tuple[str, ...] | None:
+    """A valid plan of `base`'s preconditions over the model `tree`, drawn uniformly.
+
+    The draw of sampling a domain made of `base`'s preconditions and the
+    model (the same choices, so the same plan for the same `rng` state as
+    far as the counts' dicts list their entries alike), without making it;
+    with `shared`, the subtrees' transfers come from (and go to) the store
+    shared with every other model counted or sampled with it, so only the
+    groups no model evaluated before are counted.  None if the model has
+    no valid plan.
+    """
+    from .planner import _sample_orders
+
+    eng = _Compiled(base, tree, shared)
+    if eng.rules.zero:
+        return None
+    if not base.has_state:  # as _Engine.sample: the counter only for big u-groups alike
+        children = tree.children
+        big = [v for v in eng.rules.u_preds if len(children[v]) > _BIG_U]  # type: ignore[arg-type]
+        counter = _Counter(eng) if big else None  # type: ignore[arg-type]
+        if counter is None or not any(counter.symmetric(v) for v in big):
+            return _sample_orders(tree, eng.rules, {}, rng)
+    else:
+        counter = _Counter(eng)  # type: ignore[arg-type]
+    plan = counter.sample(rng)
+    if plan is None:
+        return None
+    names = tree.names
+    return tuple(names[x] for x in plan)
+
+
 class _Counter:
     """The structural counter of one domain (internal); memos live as long as it does."""
 

@@ -37,9 +37,11 @@ from .core import Diagnostic, _DomainProblem
 from .rules import BACKWARD, BOTH, FORWARD, count_linear_extensions, linear_extensions, normalise
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .._tree import Tree
     from .best import _Best
     from .core import Domain
     from .counting import _Counter, _SharedCounts
+    from .rules import NodeRules
 
 __all__ = ["Planner"]
 
@@ -72,6 +74,68 @@ def _permutations_factory(kids: Sequence[int]) -> Callable[[], Iterator[list[int
         return map(list, itertools.permutations(kids))
 
     return factory
+
+
+def _sample_orders(
+    tree: Tree,
+    rules: NodeRules,
+    le_memo: dict[int, dict[int, int]],
+    rng: random.Random,
+    budget: Budget | None = None,
+) -> tuple[str, ...]:
+    """A plan of `tree` drawn uniformly from the orders its precedences `rules` allow.
+
+    Precedences only (no facts): an r-group's direction, a u-group's order
+    (a uniform linear extension of its children's precedences, weighted by
+    :func:`~templan.domain.rules.count_linear_extensions`, memoised per group
+    in `le_memo`).  The draw of :meth:`_Engine.sample` for such a domain.
+    """
+    if tree.kind[tree.root] == LEAF:
+        return (tree.names[0],)
+    kind, children = tree.kind, tree.children
+    order: list[list[int] | None] = [None] * len(kind)
+    for v in tree.preorder:
+        kids = children[v]
+        assert kids is not None
+        k = kind[v]
+        if k == R:
+            ways = [w for w in (FORWARD, BACKWARD) if rules.rdir[v] & w]
+            way = ways[0] if len(ways) == 1 else rng.choice(ways)
+            order[v] = list(kids) if way == FORWARD else list(kids[::-1])
+        elif k == U:
+            preds = rules.u_preds.get(v)
+            if preds is None:
+                shuffled = list(kids)
+                rng.shuffle(shuffled)
+                order[v] = shuffled
+            else:
+                memo = le_memo.setdefault(v, {})
+                remaining = (1 << len(kids)) - 1
+                seq = []
+                while remaining:
+                    options = []
+                    m = remaining
+                    while m:
+                        bit = m & -m
+                        m ^= bit
+                        if preds[bit.bit_length() - 1] & remaining == 0:
+                            options.append(bit)
+                    weights = [
+                        count_linear_extensions(preds, remaining ^ b, memo, budget) for b in options
+                    ]
+                    r = rng.randrange(sum(weights))
+                    chosen = options[-1]
+                    for b, w in zip(options, weights):
+                        if r < w:
+                            chosen = b
+                            break
+                        r -= w
+                    seq.append(kids[chosen.bit_length() - 1])
+                    remaining ^= chosen
+                order[v] = seq
+        else:
+            order[v] = list(kids)
+    return _emit(tree, order)
 
 
 class _Engine:
@@ -524,54 +588,7 @@ class _Engine:
             raise TemplanError("the domain has no valid plan to sample (see diagnose())")
         if self.has_state or self.big_u:
             return self._sample_state(rng, budget)
-        tree = self.tree
-        if tree.kind[tree.root] == LEAF:
-            return (tree.names[0],)
-        kind, children, rules = tree.kind, tree.children, self.rules
-        order: list[list[int] | None] = [None] * len(kind)
-        for v in tree.preorder:
-            kids = children[v]
-            assert kids is not None
-            k = kind[v]
-            if k == R:
-                ways = [w for w in (FORWARD, BACKWARD) if rules.rdir[v] & w]
-                way = ways[0] if len(ways) == 1 else rng.choice(ways)
-                order[v] = list(kids) if way == FORWARD else list(kids[::-1])
-            elif k == U:
-                preds = rules.u_preds.get(v)
-                if preds is None:
-                    shuffled = list(kids)
-                    rng.shuffle(shuffled)
-                    order[v] = shuffled
-                else:
-                    memo = self._le_memo.setdefault(v, {})
-                    remaining = (1 << len(kids)) - 1
-                    seq = []
-                    while remaining:
-                        options = []
-                        m = remaining
-                        while m:
-                            bit = m & -m
-                            m ^= bit
-                            if preds[bit.bit_length() - 1] & remaining == 0:
-                                options.append(bit)
-                        weights = [
-                            count_linear_extensions(preds, remaining ^ b, memo, budget)
-                            for b in options
-                        ]
-                        r = rng.randrange(sum(weights))
-                        chosen = options[-1]
-                        for b, w in zip(options, weights):
-                            if r < w:
-                                chosen = b
-                                break
-                            r -= w
-                        seq.append(kids[chosen.bit_length() - 1])
-                        remaining ^= chosen
-                    order[v] = seq
-            else:
-                order[v] = list(kids)
-        return _emit(tree, order)
+        return _sample_orders(self.tree, self.rules, self._le_memo, rng, budget)
 
     def _sample_state(self, rng: random.Random, budget: Budget | None = None) -> tuple[str, ...]:
         plan = self.counter.sample(rng, budget)
