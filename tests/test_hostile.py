@@ -510,7 +510,7 @@ def test_commas_separate_two_names(text: str, reason: str, position: int) -> Non
 
 
 def test_names_starting_with_a_hash_are_refused(tmp_path: Path) -> None:
-    with pytest.raises(DemoError, match=r"position 1: bad action name \(a name cannot start"):
+    with pytest.raises(DemoError, match=r"position 1: bad action name '#b' \(a name cannot start"):
         learn([["a", "#b"]])
     assert str(learn([["a", "b#1"]])) == "<a b#1>"
     with pytest.raises(NotationError, match="cannot start with '#'"):
@@ -657,6 +657,70 @@ def test_outputs_write_through_a_fifo(tmp_path: Path, demos: Path) -> None:
     assert got == [(MODEL_JSON + "\n").encode()]
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
     assert leftovers(tmp_path) == []
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [("<{a b} c>\n", "2"), ("actions:\n  a: {}\n  b: {after: [a]}\n", "2")],
+    ids=["notation", "domain"],
+)
+def test_a_model_read_from_a_fifo(tmp_path: Path, text: str, expected: str) -> None:
+    # templan count <(templan learn ...): the model is a pipe, not a regular
+    # file, and can be read only once (it used to be "no such file").
+    fifo = tmp_path / "model"
+    os.mkfifo(fifo)
+    writer = threading.Thread(target=lambda: fifo.write_text(text), daemon=True)
+    writer.start()
+    try:
+        result = run("count", str(fifo))
+    finally:
+        # Never blocks, and frees a writer still waiting for a reader.
+        fd = os.open(fifo, os.O_RDONLY | os.O_NONBLOCK)
+        try:
+            writer.join(timeout=30)
+        finally:
+            os.close(fd)
+    assert result.exit_code == 0, result.stderr
+    assert result.stdout == expected + "\n"
+
+
+def test_an_empty_device_as_a_model_is_an_empty_file() -> None:
+    assert one_error_line(run("count", os.devnull)) == (
+        f"templan: error: {os.devnull}: the file is empty (expected a model)"
+    )
+
+
+def test_a_limit_beyond_sys_maxsize_is_no_limit() -> None:
+    # itertools.islice refuses a stop above sys.maxsize: it was an internal error.
+    huge = str(10**30)
+    assert run("plans", "<{a b} c>", "--limit", huge).stdout == "a b c\nb a c\n"
+    assert len(run("domain", "plans", "tea", "--limit", huge).stdout.splitlines()) == 24
+    assert len(list(load_domain("tea").plans(limit=10**30))) == 24
+
+
+@pytest.mark.parametrize("sampler", [parse("<{a b} c>"), load_domain("tea")], ids=["TEM", "Domain"])
+def test_sample_with_a_seed_for_the_generator(sampler: TEM | Domain) -> None:
+    # model.sample(7): "'int' object has no attribute 'random'" from deep inside.
+    with pytest.raises(TypeError, match=r"takes a random\.Random, such as random\.Random\(7\)"):
+        sampler.sample(7)  # type: ignore[arg-type]
+    assert sampler.sample(random.Random(7)) == sampler.sample(random.Random(7))
+
+
+@pytest.mark.parametrize("command", [["check", "<{a b} c>"], ["domain", "validate", "tea"]])
+def test_plans_on_stdin_that_are_not_utf8_are_bad_input(command: list[str]) -> None:
+    # They were judged as plans of actions named with surrogates (exit 1).
+    result = run(*command, "-", input=b"a b c\n\xff\xfe c\n")
+    assert one_error_line(result) == (
+        "templan: error: <stdin>:2: not UTF-8 text (byte 0xff at column 1)"
+    )
+
+
+def test_plans_on_stdin_get_the_verdict_of_one_plan() -> None:
+    # The missing actions share one line, as for a plan given as words.
+    result = run("check", "<{a b} c>", "-", input="a b c\nb\n")
+    assert result.exit_code == 1
+    assert result.stdout == "<stdin>:1: OK\n<stdin>:2: missing 2 actions: 'a', 'c'\n"
+    assert run("check", "<{a b} c>", "b").stdout == "missing 2 actions: 'a', 'c'\n"
 
 
 def test_a_full_device_names_the_file() -> None:
