@@ -760,7 +760,7 @@ def test_learn_robust_more_option_errors() -> None:
         learn_robust(demos, alpha=0)
     with pytest.raises(ValueError, match="alpha"):
         learn_robust(demos, alpha="0.01")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="optional must be None, 'auto' or a list"):
+    with pytest.raises(ValueError, match="optional must be 'auto', None or a list"):
         learn_variants(demos, optional=1)  # type: ignore[arg-type]
     assert len(learn_variants(demos * 2, optional=iter(["c"]))) == 1  # any iterable, read once
     with pytest.raises(UnknownActionError, match="unknown action 'cc' \\(did you mean 'c'\\?\\)"):

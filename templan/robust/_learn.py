@@ -513,6 +513,27 @@ def _merge_overlaps(free: list[_Free]) -> None:
 # -- the learner ---------------------------------------------------------------------
 
 
+def names_option(keyword: str, value: object) -> str | list[str] | None:
+    """`value` of a keyword that takes ``"auto"``, None or action names, checked.
+
+    >>> names_option("floating", ("x", "y")), names_option("floating", "auto")
+    (['x', 'y'], 'auto')
+    >>> names_option("optional", 1)
+    Traceback (most recent call last):
+    ...
+    ValueError: optional must be 'auto', None or a list of action names, not 1
+    """
+    what = f"{keyword} must be 'auto', None or a list of action names, not {value!r}"
+    if value is None or value == "auto":
+        return value  # type: ignore[return-value]
+    if isinstance(value, str):
+        raise ValueError(f"{what} (did you mean [{value!r}]?)")
+    try:
+        return list(value)  # type: ignore[call-overload, no-any-return]
+    except TypeError:
+        raise ValueError(what) from None
+
+
 def learn_robust(
     demos: Iterable[Sequence[str]],
     *,
@@ -612,18 +633,7 @@ def learn_robust(
     """
     from ..learn import learn
 
-    if floating is not None and not isinstance(floating, str):
-        try:
-            floating = list(floating)
-        except TypeError:
-            raise ValueError(
-                f"floating must be 'auto', None or a list of action names, not {floating!r}"
-            ) from None
-    if isinstance(floating, str) and floating != "auto":
-        raise ValueError(
-            f"floating must be 'auto', None or a list of action names, not {floating!r}"
-            f" (did you mean [{floating!r}]?)"
-        )
+    floating = names_option("floating", floating)
     if isinstance(outliers, bool) or not isinstance(outliers, int) or outliers < 0:
         raise ValueError(f"outliers must be an int >= 0, not {outliers!r}")
     if not isinstance(alpha, (int, float)) or isinstance(alpha, bool) or not 0 < alpha < 1:

@@ -301,20 +301,9 @@ def learn_variants(
     from ..learn import learn
     from ._diagnose import materialize
     from ._free import RobustTEM, _Free
-    from ._learn import _merge_overlaps, scope_and_breaks
+    from ._learn import _merge_overlaps, names_option, scope_and_breaks
 
-    if isinstance(optional, str) and optional != "auto":
-        raise ValueError(
-            f"optional must be None, 'auto' or a list of action names, not {optional!r}"
-            f" (did you mean [{optional!r}]?)"
-        )
-    if optional is not None and not isinstance(optional, str):
-        try:
-            optional = list(optional)
-        except TypeError:
-            raise ValueError(
-                f"optional must be None, 'auto' or a list of action names, not {optional!r}"
-            ) from None
+    optional = names_option("optional", optional)
     items = materialize(demos)
     if not items:
         raise DemoError("no demos: learning needs at least one demonstration")
