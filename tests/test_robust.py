@@ -1357,3 +1357,17 @@ def test_the_chance_level_holds_for_lazy_traversal(monkeypatch: pytest.MonkeyPat
     with monkeypatch.context() as patch:
         patch.setattr(_detect, "_lazy_weights", lambda shape, weights: ((), ()))
         assert learn(demos, floating="auto").floating == ("a8",)
+
+
+@pytest.mark.parametrize(("m", "k"), [(20, 10), (30, 9), (40, 9), (60, 8)])
+def test_u_pool_skips_only_draws_that_widen_nothing(monkeypatch, m: int, k: int) -> None:
+    # Uniform arrangements of many blocks keep no run together: the pool is all
+    # zeros, and is not simulated (a 20,000-action demo set took minutes).
+    from templan.robust import _diagnose
+
+    assert (m - 1) * (2 / m) ** (k - 2) * 256 < _diagnose._NO_RUN  # the pool is skipped
+    skipped = _diagnose._u_pool(m, k)
+    monkeypatch.setattr(_diagnose, "_NO_RUN", -1.0)
+    monkeypatch.setattr(_diagnose, "_U_POOL", {})
+    assert _diagnose._u_pool(m, k) == skipped
+    assert all(x == 0.0 for vec in skipped for x in vec)

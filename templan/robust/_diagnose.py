@@ -439,6 +439,11 @@ _RESOLUTION = 10
 _MAX_DRAWS = 8000
 
 
+#: :func:`_u_pool` simulates nothing when its draws would keep, in all, fewer
+#: runs of blocks together than this (every widening is then 0).
+_NO_RUN = 1e-4
+
+
 def _u_pool(m: int, k_demos: int) -> list[tuple[float, ...]]:
     """Leave-one-out widenings of `k_demos` uniform arrangements of `m` blocks."""
     from ..orders import count_tree
@@ -448,8 +453,16 @@ def _u_pool(m: int, k_demos: int) -> list[tuple[float, ...]]:
     pool = _U_POOL.get(key)
     if pool is not None:
         return pool
-    rng = random.Random(7919 * m + 104729 * k_demos)
     size = 256 if m * k_demos * k_demos <= 20_000 else 64
+    if (m - 1) * (2 / m) ** (k_demos - 2) * size < _NO_RUN:
+        # K - 1 uniform arrangements of m blocks keep two blocks next to each
+        # other with chance about (m - 1) (2 / m)^(K - 2), and larger runs are
+        # rarer still: when the whole pool would hold under 1e-4 of them, every
+        # widening is 0 (checked by simulation for every m <= 60, K <= 11).
+        pool = [(0.0,) * k_demos] * size
+        _U_POOL[key] = pool
+        return pool
+    rng = random.Random(7919 * m + 104729 * k_demos)
     base = list(range(m))
     pool = []
     for _ in range(size):
