@@ -76,6 +76,18 @@ def _g(k: int) -> int:
     return _f(k) - (1 << (k - 1)) + 1
 
 
+def _tree_of(model: object, function: str) -> Tree:
+    """`model`'s tree, or a TypeError that says what `function` takes."""
+    from .model import TEM
+
+    if not isinstance(model, TEM):
+        raise TypeError(
+            f"{function}() takes a templan.TEM, not {type(model).__name__}"
+            " (templan.parse or templan.learn makes one)"
+        )
+    return model._require()
+
+
 def question_bound(model: TEM) -> int:
     """Worst-case number of questions a session started from `model` asks.
 
@@ -107,6 +119,8 @@ def question_bound(model: TEM) -> int:
     ------
     TemplanError
         If `model` is empty.
+    TypeError
+        If `model` is not a :class:`~templan.TEM`.
 
     Examples
     --------
@@ -116,7 +130,7 @@ def question_bound(model: TEM) -> int:
     >>> question_bound(parse("[{a b} c d]"))
     1
     """
-    tree = model._require()
+    tree = _tree_of(model, "question_bound")
     total = len(tree.preorder) - 1 if tree.preorder else 0
     for v in tree.preorder:
         k = len(tree.children[v])  # type: ignore[arg-type]
@@ -138,6 +152,13 @@ def confirmation_questions(model: TEM) -> int:
     plus the number of u-groups or two-child r-groups directly inside
     another such group.  O(number of groups).
 
+    Raises
+    ------
+    TemplanError
+        If `model` is empty.
+    TypeError
+        If `model` is not a :class:`~templan.TEM`.
+
     Examples
     --------
     >>> from templan import parse
@@ -148,7 +169,7 @@ def confirmation_questions(model: TEM) -> int:
     >>> confirmation_questions(parse("{{a b} c}"))
     1
     """
-    tree = model._require()
+    tree = _tree_of(model, "confirmation_questions")
     total = 0
     for v in tree.preorder:
         k = len(tree.children[v])  # type: ignore[arg-type]

@@ -988,3 +988,13 @@ def exact_json(data: object) -> str:
         return json.dumps(data, indent=2, ensure_ascii=False)
     finally:
         sys.set_int_max_str_digits(old)
+
+
+@pytest.mark.parametrize("function", ["question_bound", "confirmation_questions"])
+def test_question_counts_want_a_model(function: str) -> None:
+    from templan import active
+
+    with pytest.raises(TypeError, match=rf"{function}\(\) takes a templan.TEM, not NoneType"):
+        getattr(active, function)(None)
+    with pytest.raises(TypeError, match="not str"):
+        getattr(active, function)("<a b>")
