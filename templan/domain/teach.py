@@ -46,7 +46,7 @@ import itertools
 import random
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from .._tree import LEAF, R, S, U
 from ..errors import TemplanError
@@ -492,30 +492,32 @@ def _kept_blocks(orders: Sequence[tuple[int, ...]]) -> Iterator[frozenset[int]]:
     """The blocks of :func:`_blocks_kept`, one at a time (smallest first)."""
     k = len(orders[0])
     first = orders[0]
-    where = []
-    for order in orders[1:]:  # the first order keeps each of its runs together
-        w = [0] * k
-        for i, c in enumerate(order):
-            w[c] = i
-        where.append(w)
+    where = [_places(order) for order in orders[1:]]  # the first keeps its runs together
     for size in range(2, k):
         for start in range(k - size + 1):
             block = first[start : start + size]
-            if all(max(w[c] for c in block) - min(w[c] for c in block) == size - 1 for w in where):
+            if all(_together(w, block) for w in where):
                 yield frozenset(block)
 
 
-def _keeps(children: Sequence[int], order: Sequence[int], block: frozenset[int]) -> bool:
-    """Does `order` (of the nodes `children`) run the children at indices `block` together?"""
-    pos = {c: i for i, c in enumerate(order)}
-    at = [pos[children[i]] for i in block]
+def _together(pos: Sequence[int], block: Sequence[int] | frozenset[int]) -> bool:
+    """Are the children `block` next to each other, `pos[c]` the place of child c?"""
+    at = [pos[c] for c in block]
     return max(at) - min(at) == len(at) - 1
+
+
+def _places(order: Sequence[int]) -> list[int]:
+    """``pos[c]``: the place of child c in `order` (of the children 0..k-1)."""
+    pos = [0] * len(order)
+    for i, c in enumerate(order):
+        pos[c] = i
+    return pos
 
 
 def _breaks(order: Sequence[int], blocks: Sequence[frozenset[int]]) -> int:
     """How many of `blocks` are not contiguous in `order`."""
-    pos = {c: i for i, c in enumerate(order)}
-    return sum(1 for b in blocks if max(pos[c] for c in b) - min(pos[c] for c in b) != len(b) - 1)
+    pos = _places(order)
+    return sum(1 for b in blocks if not _together(pos, b))
 
 
 def _order_wishes(
@@ -693,11 +695,12 @@ def _next_demo(
         for key, option in fixed.items():
             if isinstance(key, int):
                 continue
-            assert isinstance(key, tuple)  # ("apart", group, block): see _block_wishes
-            group: int = key[1]
-            block: frozenset[int] = key[2]
-            if group in orders:  # its order is wished already: it breaks the block or not
-                if _keeps(kids[group], orders[group], block):  # type: ignore[arg-type]
+            assert isinstance(key, _Apart)
+            order = orders.get(key.group)
+            if order is not None:  # its order is wished already: it breaks the block or not
+                children = kids[key.group]
+                assert children is not None
+                if _together(_places([children.index(c) for c in order]), key.block):
                     return None
                 continue
             pairs.update(option)
@@ -737,6 +740,13 @@ def _next_demo(
     return other if _shortfall(req, [*sigs, req.signature(other)]) < short else demo
 
 
+class _Apart(NamedTuple):
+    """The key of a wish of :func:`_block_wishes`: break `block` of `group`'s children."""
+
+    group: int
+    block: frozenset[int]
+
+
 def _block_wishes(
     req: _Requirements,
     sigs: Sequence[tuple[int, tuple[tuple[int, ...], ...]]],
@@ -761,7 +771,7 @@ def _block_wishes(
     >>> from templan import parse
     >>> req = _Requirements(parse("[a b c d]"))
     >>> sigs = [req.signature("a b c d".split()), req.signature("b a d c".split())]
-    >>> [sorted(key[2]) for key, _ in _block_wishes(req, sigs, random.Random(0))]
+    >>> [sorted(key.block) for key, _ in _block_wishes(req, sigs, random.Random(0))]
     [[0, 1], [2, 3]]
     """
     tree = req.tree
@@ -786,7 +796,7 @@ def _block_wishes(
                 choice = [(rep[x], rep[c]), (rep[c], rep[y])]
                 if choice not in choices:
                     choices.append(choice)
-            out.append((("apart", v, block), choices))
+            out.append((_Apart(v, block), choices))
     return out
 
 
