@@ -376,16 +376,22 @@ def count_tree(base: _Engine, tree: Tree, shared: _SharedCounts | None = None) -
     eng = _Compiled(base, tree, shared)
     if eng.rules.zero:
         return 0
-    if not base.has_state:  # as _Engine.count: the block search only for big u-groups alike
-        children = tree.children
-        big = [v for v in eng.rules.u_preds if len(children[v]) > _BIG_U]  # type: ignore[arg-type]
-        if not big:
-            return count_orders(tree, eng.rules)
-        counter = _Counter(eng)  # type: ignore[arg-type]
-        if not any(counter.symmetric(v) for v in big):
-            return count_orders(tree, eng.rules)
-        return counter.count()
+    if not base.has_state:
+        counter = _alike_counter(eng, tree)
+        return count_orders(tree, eng.rules) if counter is None else counter.count()
     return _Counter(eng).count()  # type: ignore[arg-type]
+
+
+def _alike_counter(eng: _Compiled, tree: Tree) -> _Counter | None:
+    """Without state, the structural counter where a u-group has more than
+    ``_BIG_U`` children under precedences in blocks alike (as
+    :attr:`_Engine.big_u`), else None: the linear extensions do then."""
+    children = tree.children
+    big = [v for v in eng.rules.u_preds if len(children[v]) > _BIG_U]  # type: ignore[arg-type]
+    if not big:
+        return None
+    counter = _Counter(eng)  # type: ignore[arg-type]
+    return counter if any(counter.symmetric(v) for v in big) else None
 
 
 def sample_tree(
@@ -406,14 +412,9 @@ def sample_tree(
     eng = _Compiled(base, tree, shared)
     if eng.rules.zero:
         return None
-    if not base.has_state:  # as _Engine.sample: the counter only for big u-groups alike
-        children = tree.children
-        big = [v for v in eng.rules.u_preds if len(children[v]) > _BIG_U]  # type: ignore[arg-type]
-        counter = _Counter(eng) if big else None  # type: ignore[arg-type]
-        if counter is None or not any(counter.symmetric(v) for v in big):
-            return _sample_orders(tree, eng.rules, {}, rng)
-    else:
-        counter = _Counter(eng)  # type: ignore[arg-type]
+    counter = _Counter(eng) if base.has_state else _alike_counter(eng, tree)  # type: ignore[arg-type]
+    if counter is None:  # precedences only, and no big u-group in blocks alike
+        return _sample_orders(tree, eng.rules, {}, rng)
     plan = counter.sample(rng)
     if plan is None:
         return None
