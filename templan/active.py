@@ -870,9 +870,8 @@ _SEARCH_KINDS = frozenset({"reverse", "reorder", "split"})
 _HIDDEN_SCALE = 36.0
 #: With a domain: do the counts of the session's models share their subtrees' transfers
 #: (:class:`templan.domain.counting._SharedCounts`), and the draws of the questions'
-#: plans too (:func:`_domain_walk`), and is a surely hidden generalisation passed over
-#: before the invalid answers in it are looked up?  Off only to measure and test the
-#: way before: one model at a time.
+#: plans too (:func:`_domain_walk`)?  Off only to measure and test the way before:
+#: one model at a time.
 _SHARE_COUNTS = True
 #: With a domain: how many generalisations of a hidden one to try.
 _UNSEEN_LOOK = 30
@@ -1897,8 +1896,7 @@ class TeachingSession:
         # Surely hidden first: then no invalid answer lies in it either (every
         # answer is a valid plan, and every plan of it outside the model breaks
         # a precedence that every valid plan keeps), so the look-ups find none.
-        first = self._shared_counts is not None
-        if first and self._surely_hidden(cand):
+        if self._surely_hidden(cand):
             self._hide(plan, witness)  # no valid plan of its own, surely: learnt if needed
             return None
         order = _cand_order(tree, cand)
@@ -1910,9 +1908,6 @@ class TeachingSession:
         for i in self._order_index().with_order(tree, v, order):
             if non_flip[i] == cuts and all(x == v for x in broken_nodes(tree, pos[i])):
                 return None  # an invalid answer lies in it
-        if not first and _hidden_cover(tree, cand, self._need()):
-            self._hide(plan, witness)
-            return None
         cover = self._model.copy()
         cover.add(plan)
         return self._domain_plan(cover, witness)
