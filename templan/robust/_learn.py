@@ -9,8 +9,14 @@ from typing import TYPE_CHECKING, Any
 
 from .._tree import LEAF, Tree, U
 from ..errors import DemoError, UnknownActionError
-from . import _detect
-from ._detect import Candidate, _simulated_p, _system, candidates, chance_bound
+from ._detect import (
+    Candidate,
+    _simulated_p,
+    _system,
+    _with_lazy,
+    candidates,
+    chance_bound,
+)
 from ._diagnose import DemoVerdict, diagnose_demos, materialize
 from ._free import RobustTEM, _Free, group_text, short
 
@@ -257,7 +263,7 @@ def _chance(c: Candidate, level: float) -> float:
     shape = _system(c.parent, c.k, c.leaves)
     bound = min(1.0, c.leaves * chance_bound(c.k, c.k_local))
     uniform = bound if bound < level else _two_stage(c.bits, shape, c.k_demos, level, ((), ()))
-    return _detect._with_lazy(
+    return _with_lazy(
         uniform, level, shape, c.weights, lambda w: _two_stage(c.bits, shape, c.k_demos, level, w)
     )
 
