@@ -584,7 +584,7 @@ def _check_options(label: str, kind: str, **given: Any) -> None:
 @click.option(
     "--sanitize",
     is_flag=True,
-    help="Replace spaces, commas and brackets in action names by '_'.",
+    help="Replace spaces, commas, brackets and invisible characters in action names by '_'.",
 )
 @click.option(
     "-o",

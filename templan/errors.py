@@ -22,6 +22,8 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable, Sequence
 
+from ._names import INVISIBLE
+
 __all__ = [
     "TemplanError",
     "NotationError",
@@ -110,6 +112,8 @@ class NotationError(TemplanError, ValueError):
             message = f"{reason} at position {position}"
             if text:
                 snippet = text if len(text) <= 60 else text[max(0, position - 25) : position + 25]
+                # an invisible character shows as a visible one, so the caret stays in place
+                snippet = INVISIBLE.sub("\ufffd", snippet)
                 offset = position if len(text) <= 60 else position - max(0, position - 25)
                 message += f"\n  {snippet}\n  {' ' * offset}^"
         super().__init__(message)

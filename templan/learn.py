@@ -23,6 +23,8 @@ from ._intervals import (
     gc_paused,
     identity_generator,
 )
+from ._names import INVISIBLE, invisible
+from ._names import rule as invisible_rule
 from .errors import DemoError, close_matches, short_repr
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -80,7 +82,12 @@ def validate_names(demo: Sequence[object], number: int | None) -> tuple[str, ...
                 )
         names = tuple(str(a) for a in given)  # str subclasses: plain copies
     joined = " ".join(names)
-    if "" in names or _BAD_CHAR.search(joined) or _HASH_START.search(joined):
+    if (
+        "" in names
+        or _BAD_CHAR.search(joined)
+        or _HASH_START.search(joined)
+        or INVISIBLE.search(joined)
+    ):
         for p, a in enumerate(names):
             if not a or _BAD_CHAR.search(a):
                 raise DemoError(
@@ -100,6 +107,14 @@ def validate_names(demo: Sequence[object], number: int | None) -> tuple[str, ...
             if _SURROGATE.search(a):
                 raise DemoError(
                     "bad action name (it holds a lone surrogate, which is not text)",
+                    demo=number,
+                    position=p,
+                    action=a,
+                )
+            bad = invisible(a)
+            if bad is not None:
+                raise DemoError(
+                    f"bad action name ({invisible_rule(a, bad)})",
                     demo=number,
                     position=p,
                     action=a,

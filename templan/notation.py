@@ -16,6 +16,8 @@ from __future__ import annotations
 import re
 from typing import TYPE_CHECKING, Any
 
+from ._names import INVISIBLE, invisible
+from ._names import rule as invisible_rule
 from ._tree import CLOSE, LEAF, OPEN, R, S, Tree, U
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -54,8 +56,9 @@ def parse(text: str, compact: bool = False) -> TEM:
         For unbalanced or mismatched brackets, empty groups, repeated
         actions, text outside the single top-level group, no action at
         all, a comma with no name on one side (``<a,,b>``), or a name that
-        starts with ``#`` or holds a lone surrogate; the message gives the
-        character position.
+        starts with ``#``, holds a lone surrogate or an invisible character
+        (a control character, a zero-width space, a direction override: see
+        ``docs/concepts.md``); the message gives the character position.
 
     Notes
     -----
@@ -91,6 +94,7 @@ def _parse(text: str, compact: bool) -> TEM:
         raise NotationError(f"expected notation text (str), got {type(text).__name__}")
     names: list[str] = []
     seen: dict[str, int] = {}
+    hidden = INVISIBLE.search(text) is not None  # one scan; names are checked only if so
     # Temporary nodes: ints >= 0 are leaves; an internal node is a list
     # [kind, children].
     frames: list[tuple[int, int, list[object]]] = []  # (kind, open position, items)
@@ -115,6 +119,14 @@ def _parse(text: str, compact: bool) -> TEM:
             raise NotationError(
                 "an action name cannot hold a lone surrogate (not text)", text, position
             )
+        if hidden:
+            bad = invisible(name)
+            if bad is not None:
+                raise NotationError(
+                    f"bad action name {short_repr(name)} ({invisible_rule(name, bad)})",
+                    text,
+                    position + bad,
+                )
         if name in seen:
             raise NotationError(
                 f"action {short_repr(name)} appears twice (first at position {seen[name]})",

@@ -55,6 +55,7 @@ from operator import ne as _ne
 from typing import IO, TYPE_CHECKING, Any, NamedTuple
 
 from ._intervals import gc_paused
+from ._names import replace_invisible
 from .errors import DemoError, ModelFormatError, NotationError, short_repr, shorten
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -317,7 +318,7 @@ class _Names:
     def __call__(self, name: str, line: int) -> str:
         if not self.enabled:
             return name
-        clean = _UNSAFE.sub("_", name.strip()) or "_"
+        clean = replace_invisible(_UNSAFE.sub("_", name.strip())) or "_"
         if clean[0] == "#":  # '#' starts a comment in text files
             clean = "_" + clean[1:]
         first = self._seen.setdefault(clean, name)

@@ -45,6 +45,7 @@ from templan import (
     parse,
 )
 from templan._io import write_text
+from templan._names import invisible
 from templan._numbers import decimal_text, dumps_json, short_count
 from templan.active import _save
 from templan.cli import cli
@@ -487,6 +488,63 @@ def test_lone_surrogates_are_refused_where_names_are_validated(tmp_path: Path) -
     assert verdict.exit_code == 1 and "unknown action '\\udcff'" in verdict.stdout
 
 
+INVISIBLE_NAMES = [
+    ("gr\u200basp", 2, "U+200B ZERO WIDTH SPACE"),
+    ("\u202egrasp", 0, "U+202E RIGHT-TO-LEFT OVERRIDE"),
+    ("grasp\u2066", 5, "U+2066 LEFT-TO-RIGHT ISOLATE"),
+    ("gr\ufeffasp", 2, "U+FEFF ZERO WIDTH NO-BREAK SPACE"),
+    ("gra\u00adsp", 3, "U+00AD SOFT HYPHEN"),
+    ("grasp\x00", 5, "U+0000 (a control character)"),
+    ("gr\x7fasp", 2, "U+007F (a control character)"),
+    ("gr\u200dasp", 2, "U+200D ZERO WIDTH JOINER"),  # a joiner between ASCII letters
+    ("grasp\U000e0041", 5, "U+E0041 TAG LATIN CAPITAL LETTER A"),
+]
+
+
+@pytest.mark.parametrize(("name", "at", "character"), INVISIBLE_NAMES)
+def test_invisible_characters_in_names_are_refused(
+    tmp_path: Path, name: str, at: int, character: str
+) -> None:
+    # 'grasp' and 'gr\u200basp' print alike: two actions no one can tell apart.
+    why = re.escape(f"it holds {character} at character {at}, an invisible character")
+    with pytest.raises(DemoError, match=r"demo 1, position 1: bad action name .*" + why):
+        learn([["lift", name, "grasp"]])
+    with pytest.raises(NotationError, match=why) as err:
+        parse(f"<lift {name}>")
+    assert err.value.position == 6 + at
+    with pytest.raises(DomainError, match=r"^<domain>: actions\..*: bad action name .*" + why):
+        Domain.from_dict({"actions": {name: {}, "lift": {}}})
+    with pytest.raises(DomainError, match=r"bad name .* in requires of 'lift' .*" + why):
+        Domain.from_dict({"actions": {"lift": {"requires": [name]}}, "initial": ["x"]})
+    path = tmp_path / "demos.txt"
+    path.write_text(f"lift {name}\n{name} lift\n", encoding="utf-8")
+    line = one_error_line(run("learn", str(path)))
+    assert f"demos.txt:1: position 1: bad action name {templan.errors.short_repr(name)}" in line
+    assert character in line and "--sanitize" in line
+    assert (
+        run("learn", str(path), "--sanitize").stdout.strip()
+        == "{lift " + (name[:at] + "_" + name[at + 1 :]) + "}"
+    )
+
+
+def test_joiners_inside_words_of_scripts_that_need_them_are_names() -> None:
+    persian = "\u0645\u06cc\u200c\u062e\u0648\u0627\u0647\u0645"  # a ZWNJ inside a word
+    family = "\U0001f468\u200d\U0001f469\u200d\U0001f467"  # an emoji ZWJ sequence
+    model = learn([[persian, family, "b"], ["b", family, persian]])
+    assert set(model.actions) == {persian, family, "b"} and parse(str(model)) == model
+    assert Domain.from_dict({"actions": {persian: {}, family: {"after": [persian]}}}).count() == 1
+
+
+def test_a_domain_file_with_an_invisible_character_names_the_line(tmp_path: Path) -> None:
+    path = tmp_path / "d.yaml"
+    path.write_text("actions:\n  grasp: {}\n  gr\u200basp: {}\n", encoding="utf-8")
+    line = one_error_line(run("domain", "count", str(path)))
+    assert line.startswith(f"templan: error: {path}:3:3: bad action name 'gr\\u200basp'")
+    # the key path of a dict escapes the character too, so it cannot turn the line around
+    with pytest.raises(DomainError, match=r"^<domain>: actions\.a\\u202e: "):
+        Domain.from_dict({"actions": {"a\u202e": {}}})
+
+
 @pytest.mark.parametrize(
     ("text", "reason", "position"),
     [
@@ -541,7 +599,9 @@ NAME = st.text(
     st.characters(blacklist_categories=("Cs",), blacklist_characters="<>{}[],"),
     min_size=1,
     max_size=4,
-).filter(lambda a: a[0] != "#" and not any(c.isspace() for c in a))
+).filter(
+    lambda a: a[0] != "#" and not any(c.isspace() for c in a) and invisible(a) is None
+)  # every name templan accepts: no whitespace, no invisible character
 
 
 @settings(max_examples=60, deadline=None, derandomize=True)

@@ -20,6 +20,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import IO, Any
 
+from .._names import escape_invisible, invisible
+from .._names import rule as invisible_rule
 from ..errors import (
     DomainError,
     InconsistentDomainError,
@@ -131,7 +133,7 @@ def _join_path(segments: list[str | int], inner: bool = False) -> str:
         if isinstance(s, int):
             out.append(f"[{s}]")
         else:
-            name = shorten(s, 40)
+            name = shorten(escape_invisible(s), 40)
             out.append(f".{name}" if (out or inner) else name)
     return "".join(out)
 
@@ -547,7 +549,7 @@ def _names(
         if name is None:
             problems.add(item, f"{what} lists {item.what()}, expected a name", action=action)
             continue
-        if not name or bad.search(name):
+        if not name or bad.search(name) or invisible(name) is not None:
             rule = _name_rule(name, facts)
             problems.add(item, f"bad name {_q(name)} in {what} ({rule})")
             continue
@@ -565,6 +567,9 @@ def _name_rule(name: str, facts: bool) -> str:
         return "a name cannot start with '#', which starts a comment in templan's text files"
     if re.search("[\ud800-\udfff]", name):
         return "it holds a lone surrogate, which is not text"
+    hidden = invisible(name)
+    if hidden is not None:
+        return invisible_rule(name, hidden)
     if facts:
         return "names are non-empty, without whitespace"
     return "names are non-empty, without whitespace or any of <>{}[],"
@@ -594,7 +599,7 @@ def _number(v: _V, problems: _Problems, what: str, *, action: str | None = None)
 
 def _location(v: _V, problems: _Problems, what: str) -> str:
     name = _text(v)
-    if name is None or not name.strip() or _BAD_FACT.search(name):
+    if name is None or not name.strip() or _BAD_FACT.search(name) or invisible(name) is not None:
         problems.add(v, f"{what} must be a name (no whitespace), found {v.what()}")
         return ""
     return name
@@ -733,7 +738,7 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
         if avalue.kind == "map" and not avalue.value:
             problems.add(avalue, "actions must list at least one action")
         for aname, kv, vv in items:
-            if _BAD_NAME.search(aname):
+            if _BAD_NAME.search(aname) or invisible(aname) is not None:
                 problems.add(kv, f"bad action name {_q(aname)} ({_name_rule(aname, False)})")
                 continue
             if kv.line is not None:
