@@ -381,6 +381,86 @@ def test_plans_limit_is_checked_at_the_call() -> None:
     assert list(domain.plans(limit=0)) == []
 
 
+def deep_r_chain(n: int) -> Domain:
+    """{a0 {a1 {a2 ... }}}: depth n, with one precedence and one fact (so with state)."""
+    names = [f"a{i}" for i in range(n)]
+    text = names[-1]
+    for name in reversed(names[:-1]):
+        text = f"{{{name} {text}}}"
+    actions: dict[str, dict[str, list[str]]] = {a: {} for a in names}
+    actions["a1"] = {"after": ["a3"]}
+    actions[names[n // 2]] = {"adds": ["f"]}
+    actions[names[-1]] = {"requires": ["f"]}
+    return Domain.from_dict({"actions": actions, "model": text})
+
+
+def test_plans_with_state_count_a_candidate_only_when_the_walk_gets_there() -> None:
+    # Every step offered ~n/2 candidates and each count walks the n open groups, so the
+    # first plan of a 400-deep chain took 30 s (O(n^3)); the walk now counts the
+    # candidates it tries, one or two a step here (found by the k20aud audit).
+    domain = deep_r_chain(120)
+    engine = domain._engine()
+    calls = 0
+    counted = engine.completions_after
+
+    def counting(*args: object) -> int:
+        nonlocal calls
+        calls += 1
+        return counted(*args)  # type: ignore[arg-type]
+
+    engine.completions_after = counting  # type: ignore[method-assign]
+    plans = list(domain.plans(limit=3))
+    assert len(plans) == 3 and all(domain.accepts(p) for p in plans)
+    assert calls <= 3 * 120
+    small = deep_r_chain(8)  # the same walk, every plan, against brute force
+    valid = [p for p in itertools.permutations(sorted(small.actions)) if small.accepts(p)]
+    got = list(small.plans())
+    assert sorted(got) == sorted(valid) and len(got) == small.count() == len(valid) > 0
+
+
+def test_sample_weights_are_the_linear_extension_counts() -> None:
+    from templan.domain.planner import _comparability, _weights
+
+    rng = random.Random(5)
+    for _ in range(200):
+        k = rng.randint(1, 9)
+        preds = [0] * k
+        for _ in range(rng.randint(0, k)):
+            a, b = sorted(rng.sample(range(k), 2)) if k > 1 else (0, 0)
+            if a != b:
+                preds[b] |= 1 << a
+        remaining = rng.randrange(1, 1 << k)
+        options = [1 << i for i in range(k) if remaining >> i & 1 and preds[i] & remaining == 0]
+        got = _weights(preds, _comparability(preds), remaining, options, {}, None)
+        assert got == [count_linear_extensions(preds, remaining ^ b) for b in options]
+
+
+def test_sampling_a_wide_u_group_with_few_precedences_counts_little(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # One u-group of 90 actions and 3 precedences: each of the 90 steps weighed every
+    # option by a fresh linear-extension count, O(k^3) a draw (0.3 s); the isolated
+    # actions now weigh O(1) each, with the same weights, so the same draws (k20aud audit).
+    import templan.domain.planner as planner
+
+    actions: dict[str, dict[str, list[str]]] = {f"x{i}": {} for i in range(90)}
+    actions["x1"] = {"after": ["x0"]}
+    actions["x2"] = {"after": ["x1"]}
+    actions["x5"] = {"after": ["x4"]}
+    domain = Domain.from_dict({"actions": actions})
+    calls = 0
+    counted = planner.count_linear_extensions
+
+    def counting(*args: object, **kwargs: object) -> int:
+        nonlocal calls
+        calls += 1
+        return counted(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(planner, "count_linear_extensions", counting)
+    plan = domain.sample(random.Random(3))
+    assert domain.accepts(plan) and calls < 4 * 90
+
+
 # -- diagnose --------------------------------------------------------------------------------------
 def kinds(domain: Domain) -> list[str]:
     return [d.kind for d in domain.diagnose()]

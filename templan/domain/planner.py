@@ -22,6 +22,7 @@ Two regimes, chosen per domain:
 from __future__ import annotations
 
 import itertools
+import math
 import random
 import sys
 from collections.abc import Callable, Iterator, Sequence
@@ -35,7 +36,15 @@ from ..learn import check_sequence
 from ..orders import _emit
 from .budget import Budget
 from .core import Diagnostic, _DomainProblem
-from .rules import BACKWARD, BOTH, FORWARD, count_linear_extensions, linear_extensions, normalise
+from .rules import (
+    BACKWARD,
+    BOTH,
+    FORWARD,
+    _components,
+    count_linear_extensions,
+    linear_extensions,
+    normalise,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from .._tree import Tree
@@ -77,6 +86,65 @@ def _permutations_factory(kids: Sequence[int]) -> Callable[[], Iterator[list[int
     return factory
 
 
+def _comparability(preds: Sequence[int]) -> list[int]:
+    """Bitmask neighbours of each element in the graph of the precedences `preds`."""
+    adj = [0] * len(preds)
+    for i, mask in enumerate(preds):
+        m = mask
+        while m:
+            bit = m & -m
+            m ^= bit
+            adj[i] |= bit
+            adj[bit.bit_length() - 1] |= 1 << i
+    return adj
+
+
+def _weights(
+    preds: Sequence[int],
+    adj: Sequence[int],
+    remaining: int,
+    options: Sequence[int],
+    memo: dict[int, int],
+    budget: Budget | None,
+) -> list[int]:
+    """``count_linear_extensions(preds, remaining ^ b)`` for each option `b`, exactly.
+
+    `remaining` splits into independent parts C_1..C_m (sizes s_j, e_j orders
+    each), and its orders number N! / prod s_j! * prod e_j.  Placing `b` of
+    part C changes only C, so its weight is that with s_C - 1 and e(C - b):
+    (N-1)! * P * e(C - b) * s_C / (e_C * Q), with P = prod e_j, Q = prod s_j!.
+    A part of one element (an action no precedence ties) has e(C - b) = 1,
+    so a wide u-group with few precedences costs O(k) a step instead of
+    O(k) counts of O(k) each; the weights are the same integers.
+    """
+    fact = math.factorial
+    comps = _components(remaining, adj)
+    part_of: dict[int, int] = {}
+    sizes, counts = [], []
+    big_p, big_q = 1, 1
+    for j, comp in enumerate(comps):
+        size = comp.bit_count()
+        e = 1 if size == 1 else count_linear_extensions(preds, comp, memo, budget)
+        sizes.append(size)
+        counts.append(e)
+        big_p *= e
+        big_q *= fact(size)
+        m = comp
+        while m:
+            bit = m & -m
+            m ^= bit
+            part_of[bit] = j
+    n = sum(sizes)
+    head = fact(n - 1) * big_p
+    out = []
+    for b in options:
+        j = part_of[b]
+        size = sizes[j]
+        rest = 1 if size == 1 else count_linear_extensions(preds, comps[j] ^ b, memo, budget)
+        out.append(head * rest * size // (counts[j] * big_q))
+    return out
+
+
 def _sample_orders(
     tree: Tree,
     rules: NodeRules,
@@ -113,6 +181,7 @@ def _sample_orders(
                 memo = le_memo.setdefault(v, {})
                 remaining = (1 << len(kids)) - 1
                 seq = []
+                adj = _comparability(preds)
                 while remaining:
                     options = []
                     m = remaining
@@ -121,9 +190,7 @@ def _sample_orders(
                         m ^= bit
                         if preds[bit.bit_length() - 1] & remaining == 0:
                             options.append(bit)
-                    weights = [
-                        count_linear_extensions(preds, remaining ^ b, memo, budget) for b in options
-                    ]
+                    weights = _weights(preds, adj, remaining, options, memo, budget)
                     r = rng.randrange(sum(weights))
                     chosen = options[-1]
                     for b, w in zip(options, weights):
@@ -554,21 +621,25 @@ class _Engine:
                 return
 
     def _state_plans(self, budget: Budget | None = None) -> Iterator[tuple[str, ...]]:
-        """Depth first in canonical order, entering only actions with a valid completion."""
+        """Depth first in canonical order, entering only actions with a valid completion.
+
+        A candidate's completions are counted when the walk comes to it, not
+        for every candidate of a step at once: in a deep model a count costs
+        O(depth), and the first candidate usually has a completion, so the
+        first plan costs O(n * depth) instead of O(n * candidates * depth).
+        """
         names, full = self.names, self.full
         ex = Executor(self.model)
         if self.counter.count(budget) == 0:
             return
-        completions_after = self.completions_after
-
-        def options(d: int, f: int) -> list[int]:
-            return [x for x in self.cands(ex, f) if completions_after(ex, f, x, budget)]
-
-        stack: list[list] = [[0, self.initial, options(0, self.initial), 0]]
+        completions_after, cands = self.completions_after, self.cands
+        stack: list[list] = [[0, self.initial, cands(ex, self.initial), 0]]
         add, dele = self.add, self.dele
         while stack:
             frame = stack[-1]
             d, f, opts, i = frame
+            while i < len(opts) and not completions_after(ex, f, opts[i], budget):
+                i += 1
             if i == len(opts):
                 stack.pop()
                 if stack:
@@ -582,7 +653,7 @@ class _Engine:
                 continue
             f2 = (f & ~dele[x]) | add[x]
             _base_advance(ex, x)
-            stack.append([d2, f2, options(d2, f2), 0])
+            stack.append([d2, f2, cands(ex, f2), 0])
 
     def sample(self, rng: random.Random, budget: Budget | None = None) -> tuple[str, ...]:
         if self.zero:
