@@ -81,10 +81,10 @@ def test_missing_and_unreadable_files(tmp_path: Path) -> None:
         load_domain("actions: {a: {}}")
     bad = tmp_path / "latin1.yaml"
     bad.write_bytes("name: caf\xe9\n".encode("latin-1"))
-    with pytest.raises(DomainError, match=r"latin1\.yaml:1:10: not UTF-8 text \(byte 0xe9 at col"):
+    with pytest.raises(DomainError, match=r"latin1\.yaml:1:10: not UTF-8 text \(byte 0xe9\)$"):
         load_domain(bad)
     bad.write_bytes(b"name: x\nactions: {a\x80: {}}\n")  # the line and column of the byte
-    with pytest.raises(DomainError, match=r"latin1\.yaml:2:12: not UTF-8 text \(byte 0x80 at col"):
+    with pytest.raises(DomainError, match=r"latin1\.yaml:2:12: not UTF-8 text \(byte 0x80\)$"):
         load_domain(bad)
     with pytest.raises(TypeError, match="not int"):
         load_domain(3)  # type: ignore[arg-type]

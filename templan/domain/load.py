@@ -1153,11 +1153,12 @@ def _decode(data: bytes, path: str) -> str:
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
-        # Where, as the demo readers say it: "byte 9" read as the byte's value.
+        # The line and column go in the "path:line:column:" prefix; the text
+        # names the byte's value.
         start = data.rfind(b"\n", 0, err.start) + 1
         line, column = data.count(b"\n", 0, err.start) + 1, err.start - start + 1
         raise _single(
-            f"not UTF-8 text (byte {data[err.start]:#04x} at column {column})",
+            f"not UTF-8 text (byte {data[err.start]:#04x})",
             path=path,
             line=line,
             column=column,
