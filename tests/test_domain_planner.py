@@ -461,6 +461,34 @@ def test_sampling_a_wide_u_group_with_few_precedences_counts_little(
     assert domain.accepts(plan) and calls < 4 * 90
 
 
+def test_a_step_counts_the_completions_of_its_own_action_only() -> None:
+    # step() and is_valid() checked the dead end by computing every valid next action,
+    # so a walk through a 90-action state domain counted each step twice over (k20aud).
+    actions: dict[str, dict[str, list[str]]] = {f"x{i}": {} for i in range(30)}
+    actions["use"] = {"requires": ["f"], "deletes": ["f"]}
+    actions["read"] = {"requires": ["f"]}
+    domain = Domain.from_dict({"actions": actions, "initial": ["f"]})
+    planner = domain.planner()
+    engine = domain._engine()
+    calls = 0
+    counted = engine.completions_after
+
+    def counting(*args: object) -> int:
+        nonlocal calls
+        calls += 1
+        return counted(*args)  # type: ignore[arg-type]
+
+    engine.completions_after = counting  # type: ignore[method-assign]
+    assert planner.is_valid("x0") and calls == 1
+    assert not planner.is_valid("use") and calls == 2  # 'read' could never run
+    with pytest.raises(PlanError, match="dead end"):
+        planner.step("use")  # the message lists the valid next actions: those are counted
+    calls = 0
+    planner.step("read")
+    assert calls == 1
+    assert set(planner.valid_next()) == set(actions) - {"read"}
+
+
 # -- diagnose --------------------------------------------------------------------------------------
 def kinds(domain: Domain) -> list[str]:
     return [d.kind for d in domain.diagnose()]

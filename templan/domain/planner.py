@@ -825,6 +825,14 @@ class Planner(Executor):
         scratch = Executor.copy(self)
         return [x for x in leaves if eng.completions_after(scratch, f, x, budget)]
 
+    def _completes(self, leaf: int) -> bool:
+        """Is `leaf` one of :meth:`_next_leaves`?  Counts the completions of `leaf` only."""
+        eng = self._engine
+        f = self._facts
+        if leaf not in eng.cands(self, f):
+            return False
+        return bool(eng.completions_after(Executor.copy(self), f, leaf, self._new_budget()))
+
     def ranked_next(self) -> tuple[tuple[str, int | float], ...]:
         """The valid next actions with the cost of the cheapest plan through each.
 
@@ -875,7 +883,7 @@ class Planner(Executor):
             r = eng.req[leaf]
             if self._facts & r != r:
                 return leaf, _facts_text(eng.fact_list(r & ~self._facts))
-            if leaf not in self._next_leaves():
+            if not self._completes(leaf):
                 return leaf, "it leads to a dead end: no valid plan completes from there"
         return None
 
