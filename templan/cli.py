@@ -37,6 +37,7 @@ Import heavy modules inside the command, so that ``templan --help`` stays fast.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -1392,7 +1393,8 @@ def teach(
         raise click.UsageError("--save and --limit go with --interactive")
     source = open_model(model, compact)
     if source.domain is not None:
-        taught = source.domain.teaching_set(**_budget(max_states, max_seconds))
+        with _about(model):
+            taught = source.domain.teaching_set(**_budget(max_states, max_seconds))
         if as_json:
             emit_json(
                 {
@@ -1893,6 +1895,21 @@ def _load_domain(spec: str) -> Any:
 domain_argument = click.argument("domain_file", metavar="DOMAIN")
 
 
+@contextlib.contextmanager
+def _about(path: str) -> Iterator[None]:
+    """Name the domain file `path` in an error about the domain as a whole.
+
+    "The domain has no valid plan" comes from the library without a file;
+    errors with a place of their own (a DomainError, a PlanError) pass through.
+    """
+    try:
+        yield
+    except TemplanError as err:
+        if type(err) is not TemplanError:
+            raise
+        raise UserError(f"{path}: {err}") from None
+
+
 @domain.command("validate")
 @domain_argument
 @click.argument("plan", nargs=-1, required=True)
@@ -2010,10 +2027,11 @@ def domain_sample(
     rng = random.Random(seed)
     budget = _budget(max_states, max_seconds)
     drawn = (dom.sample(rng, **budget) for _ in range(number))
-    if as_json:
-        _emit_json_array(list(p) for p in drawn)
-    else:
-        _echo_lines(" ".join(p) for p in drawn)
+    with _about(domain_file):
+        if as_json:
+            _emit_json_array(list(p) for p in drawn)
+        else:
+            _echo_lines(" ".join(p) for p in drawn)
 
 
 @domain.command("best")

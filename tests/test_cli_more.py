@@ -6,6 +6,7 @@ import json
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from templan.cli import cli
@@ -232,3 +233,22 @@ def test_learn_refuses_to_overwrite_its_input(tmp_path: Path) -> None:
     code, _, err = run("learn", str(demos), "-o", str(demos))
     assert code == 2 and "would overwrite" in err
     assert demos.read_text() == "a b c\nb a c\n"
+
+
+@pytest.mark.parametrize(
+    ("command", "reason"),
+    [
+        (["teach"], "the domain has no valid plan, so nothing can be shown"),
+        (["domain", "sample"], "the domain has no valid plan to sample"),
+        (["domain", "sample", "--json"], "the domain has no valid plan to sample"),
+    ],
+)
+def test_a_domain_without_plans_is_named_in_the_error(
+    tmp_path: Path, command: list[str], reason: str
+) -> None:
+    # The message came without the file (k20aud audit), unlike every other input error.
+    path = tmp_path / "circle.yaml"
+    path.write_text("actions:\n  a: {after: [b]}\n  b: {after: [a]}\n")
+    code, out, err = run(*command, str(path))
+    assert (code, out) == (2, "")
+    assert err.startswith(f"templan: error: {path}: {reason}")
