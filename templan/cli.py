@@ -334,11 +334,21 @@ DEFAULT_MAX_STATES = 2_000_000
 DEFAULT_MAX_SECONDS = 60.0
 
 
+class _Seconds(click.FloatRange):
+    """A number of seconds >= 0; ``nan`` is refused (it passes a plain range check)."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        seconds = super().convert(value, param, ctx)
+        if seconds != seconds:
+            self.fail(f"{value!r} is not a number of seconds.", param, ctx)
+        return seconds
+
+
 def budget_options(func: Callable[..., Any]) -> Callable[..., Any]:
     """Add ``--max-states`` and ``--max-seconds`` (0 means no limit)."""
     func = click.option(
         "--max-seconds",
-        type=click.FloatRange(min=0),
+        type=_Seconds(min=0),
         default=DEFAULT_MAX_SECONDS,
         show_default=True,
         metavar="S",

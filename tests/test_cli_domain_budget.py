@@ -46,6 +46,16 @@ def test_budget_runs_out_in_one_line_with_exit_code_2() -> None:
     assert code == 2 and "stopped" in err
 
 
+def test_max_seconds_nan_is_a_usage_error() -> None:
+    # 'nan' passed the range check and the library's ValueError was an internal error,
+    # exit 3 with a traceback (found by the k20aud audit).
+    for command in (["domain", "count"], ["domain", "sample"], ["teach"]):
+        code, out, err = run(*command, "--max-seconds", "nan", TEA)
+        assert (code, out) == (2, "") and "Traceback" not in err
+        assert "Invalid value for '--max-seconds': 'nan' is not a number of seconds" in err
+    assert run("domain", "count", "--max-seconds", "inf", TEA)[:2] == (0, "24\n")
+
+
 def test_zero_means_no_limit() -> None:
     assert run("domain", "count", "--max-states", "0", "--max-seconds", "0", TEA)[:2] == (0, "24\n")
 
