@@ -36,6 +36,19 @@ class Executor:
 
     Obtain one with :meth:`TEM.executor`.
 
+    Parameters
+    ----------
+    model : TEM
+    prefix : iterable of str, optional
+        Actions to execute first.
+
+    Raises
+    ------
+    DemoError
+        If `prefix` is a bare string (``"a b"``): use ``.split()``.
+    PlanError, UnknownActionError
+        If `prefix` is not the start of a plan of `model`.
+
     Examples
     --------
     >>> from templan import parse
@@ -65,7 +78,7 @@ class Executor:
         self._cur = _NOTHING_STARTED
         self._history: list[tuple[int, list[tuple[int, int, int, int, int]], int]] = []
         self._prefix: list[str] = []
-        for action in prefix:
+        for action in _prefix_of(prefix):
             self.step(action)
 
     # -- state ----------------------------------------------------------------
@@ -327,3 +340,12 @@ class Executor:
             done[v] = dn
         self._cur = cur
         return self._prefix.pop()
+
+
+def _prefix_of(prefix: Iterable[str]) -> Iterable[str]:
+    """`prefix`, refusing a bare string (``"get_cup"`` would be the actions g, e, t, ...)."""
+    if isinstance(prefix, (str, bytes)):
+        from .learn import check_sequence
+
+        check_sequence(prefix, None, "prefix")
+    return prefix

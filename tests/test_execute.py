@@ -155,3 +155,17 @@ def test_empty_model_has_no_executor() -> None:
 
     with pytest.raises(TemplanError, match="empty"):
         TEM().executor()
+
+
+def test_a_bare_string_prefix_is_refused_not_split_into_characters() -> None:
+    # Executor(m, "ab") ran the actions a and b, and a domain's planner("get_cup") said
+    # "unknown action 'g'": the string was read one character per action (k20aud audit).
+    from templan import DemoError, Executor, load_domain
+
+    model = parse("<{a b} c>")
+    with pytest.raises(DemoError, match=r"a prefix must be .* not a bare string.*\.split\(\)"):
+        Executor(model, "ab")
+    with pytest.raises(DemoError, match="not a bare string"):
+        load_domain("tea").planner("get_cup")
+    assert Executor(model, ["a", "b"]).valid_next() == ("c",)
+    assert load_domain("tea").planner(("get_cup",)).prefix == ("get_cup",)

@@ -581,6 +581,8 @@ class Domain:
 
         Raises
         ------
+        DemoError
+            If `prefix` is a bare string (``"a b"``): use ``.split()``.
         PlanError
             If `prefix` is not the start of a valid plan.
         BudgetExceededError

@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING
 from .._tree import LEAF, R, S, U
 from ..check import PlanCheck, Problem, _abbreviate, _plan_positions, accepts_positions
 from ..errors import BudgetExceededError, TemplanError
-from ..execute import _COMPLETE, _NOTHING_STARTED, Executor
+from ..execute import _COMPLETE, _NOTHING_STARTED, Executor, _prefix_of
 from ..learn import check_sequence
 from ..orders import _emit
 from .budget import Budget
@@ -772,7 +772,7 @@ class Planner(Executor):
         self._facts = self._engine.initial
         self._fstack: list[int] = []
         self._mask = 0
-        for action in prefix:
+        for action in _prefix_of(prefix):
             self.step(action)
 
     @property
