@@ -80,3 +80,35 @@ def test_the_suite_needs_nothing_outside_the_repository(
     demos = [line.split() for line in conftest.TESTER_DEMOS.read_text().splitlines() if line]
     monkeypatch.setenv("TEMPLAN_SHARED", str(tmp_path / "nonexistent"))
     test_package_copy_of_tester_matches_shared(demos)
+
+
+def test_a_failing_property_test_is_reported_as_a_failure(tmp_path: Path) -> None:
+    # With filterwarnings = ["error"], the warning libcst gives on import (hypothesis
+    # loads it to print a failing example) became an INTERNALERROR that hid the failing
+    # test and its example (k20aud audit).  Run under this project's pytest settings.
+    test = tmp_path / "test_property.py"
+    test.write_text(
+        "from hypothesis import given, strategies as st\n\n\n"
+        "@given(st.integers())\ndef test_small(x):\n    assert x < 5\n"
+    )
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-c",
+            str(ROOT / "pyproject.toml"),
+            "--rootdir",
+            str(tmp_path),
+            "-p",
+            "no:cacheprovider",
+            str(test),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=300,
+    )
+    assert "INTERNALERROR" not in result.stdout + result.stderr
+    assert "1 failed" in result.stdout and "Falsifying example" in result.stdout
