@@ -48,8 +48,11 @@ def example1() -> tuple[TEM, TEM]:
 
 
 def odd_names() -> TEM:
-    """Names that need escaping in XML, DOT and Mermaid."""
-    return learn([["a\x01", "x&y", "q\"'", "é;#", "b\\n"], ["x&y", "a\x01", "é;#", "q\"'", "b\\n"]])
+    """Names that need escaping in XML, DOT and Mermaid (a control character cannot be a
+    name: the title shows that one)."""
+    return learn(
+        [["a\u0301", "x&y", "q\"'", "é;#", "b\\n"], ["x&y", "a\u0301", "é;#", "q\"'", "b\\n"]]
+    )
 
 
 class FakeDomain:
@@ -231,14 +234,14 @@ def test_svg_order_marks_and_legend() -> None:
 
 def test_svg_escapes_names_and_keeps_them_in_tooltips() -> None:
     model = odd_names()
-    svg = to_svg(model, title='<model> & "title"')
+    svg = to_svg(model, title='<model> & "title"\x01')
     assert "\x01" not in svg and "&amp;" in svg
     root = ET.fromstring(svg.encode())
     title = root.find(SVG_NS + "text")
-    assert title is not None and title.text == '<model> & "title"'
+    assert title is not None and title.text == '<model> & "title"\\x01'
     _, actions = svg_nodes(svg)
     labels = [a.find(SVG_NS + "text").text for a in actions]  # type: ignore[union-attr]
-    assert labels == ["a\\x01", "x&y", "q\"'", "é;#", "b\\n"]
+    assert labels == ["a\u0301", "x&y", "q\"'", "é;#", "b\\n"]
 
 
 def test_long_names_are_cut_in_boxes_but_whole_in_tooltips() -> None:
