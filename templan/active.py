@@ -1179,6 +1179,9 @@ class TeachingSession:
         self._needs: list[int] | None = None
         self._orders: _Orders | None = None
         self._hidden_of: dict[tuple[Any, ...], bool] = {}
+        # Forced pairs of an s-group's children, per group signature and per node.
+        self._pairs: dict[tuple[int, ...], _ForcedPairs] = {}
+        self._pairs_by_node: tuple[Tree | None, dict[int, _ForcedPairs]] = (None, {})
         self._hidden_cands: list[tuple[tuple[int, ...], _Candidate]] = []
         self._further: tuple[Tree | None, set[str]] = (None, set())
         self._prefixes: dict[tuple[int, int, int], list[tuple[float, _Candidate]]] = {}
@@ -1619,6 +1622,9 @@ class TeachingSession:
             if found is None:
                 break
             key, cand = found
+            if cand[0] == "A" and self._domain is not None and self._surely_hidden(cand):
+                self._hide_cutting(cand)  # before its witness and plan are made
+                continue
             witness = _witness(self._tree, self._start, cand)
             if cand[0] == "C" and witness.region in self._confirmed:
                 continue
@@ -1897,7 +1903,10 @@ class TeachingSession:
         # answer is a valid plan, and every plan of it outside the model breaks
         # a precedence that every valid plan keeps), so the look-ups find none.
         if self._surely_hidden(cand):
-            self._hide(plan, witness)  # no valid plan of its own, surely: learnt if needed
+            if typ == "A":
+                self._hide_cutting(cand, plan)
+            else:
+                self._hide(plan, witness)  # no valid plan of its own, surely: learnt if needed
             return None
         order = _cand_order(tree, cand)
         index = self._index
@@ -1910,16 +1919,70 @@ class TeachingSession:
                 return None  # an invalid answer lies in it
         cover = self._model.copy()
         cover.add(plan)
-        return self._domain_plan(cover, witness)
+        return self._domain_plan(cover, witness, plan)
 
     def _surely_hidden(self, cand: _Candidate) -> bool:
-        """:func:`_hidden_cover` of `cand` on the current tree, kept per group signature."""
+        """:func:`_hidden_cover` of `cand` on the current tree, kept per group signature.
+
+        A cutting of an s-group's run is decided from the group's forced
+        pairs of children (:class:`_ForcedPairs`, made once per signature):
+        O(blocks) per cutting, with nothing kept per cutting (a long
+        s-group has millions).  Other candidates are kept per signature.
+        """
         tree = self._tree
-        key = (_signature(tree, cand[1]), *cand[:1], *cand[2:])
+        typ, v = cand[0], cand[1]
+        if typ == "A":
+            pairs = self._pairs_of(v)
+            if pairs.forward:
+                return pairs.separates(cand[2], cand[3], cand[4])
+        key = (_signature(tree, v), *cand[:1], *cand[2:])
         surely = self._hidden_of.get(key)
         if surely is None:
             surely = self._hidden_of[key] = _hidden_cover(tree, cand, self._need())
         return surely
+
+    def _pairs_of(self, v: int) -> _ForcedPairs:
+        """The :class:`_ForcedPairs` of group `v` of the current tree (kept per signature)."""
+        tree = self._tree
+        by_node = self._pairs_by_node
+        if by_node[0] is not tree:
+            by_node = self._pairs_by_node = (tree, {})
+        pairs = by_node[1].get(v)
+        if pairs is None:
+            sig = _signature(tree, v)
+            pairs = self._pairs.get(sig)
+            if pairs is None:
+                pairs = self._pairs[sig] = _ForcedPairs(tree, v, self._need())
+            by_node[1][v] = pairs
+        return pairs
+
+    def _hide_cutting(self, cand: _Candidate, plan: tuple[str, ...] | None = None) -> None:
+        """A cutting of an s-group that the preconditions surely hide: put aside if need be.
+
+        Only a cutting into two blocks whose new r-group can be dissolved
+        into its parent, or take in a child, in some model above it is
+        put aside for the last step (:func:`_cutting_may_open`); no other
+        generalisation above a surely hidden cutting has a valid plan that
+        no cover of the model has (``docs/active.md``, "Surely hidden
+        cuttings"), and those covers are all asked about or ruled out
+        before the last step.  A two-block cutting that may become one
+        later (its parent or a one-child block may become a u-group while
+        the group stays) is remembered for the grown model as before.
+        """
+        tree = self._tree
+        v = cand[1]
+        opens = later = True  # a pair against the first demo's order: as before, put aside
+        if self._pairs_of(v).forward:
+            if len(cand[4]) != 1:
+                return
+            opens, later = _cutting_may_open(tree, cand)
+        if opens:
+            if plan is None:
+                witness = _witness(tree, self._start, cand)
+                plan = tuple(tree.names[i] for i in witness.order(tree.n))
+            self._unseen.append(plan)
+        if opens or later:
+            self._hidden_cands.append((_signature(tree, v), cand))
 
     def _hide(self, cover: TEM | tuple[str, ...], witness: _Witness) -> None:
         """Put `cover` (or its plan) aside, and remember its candidate for a grown model."""
@@ -1933,8 +1996,15 @@ class TeachingSession:
             orders = self._orders = _Orders(self._index)
         return orders
 
-    def _domain_plan(self, cover: TEM, witness: _Witness) -> tuple[str, ...] | None:
-        """A plan of `cover`, not of the model, valid under the domain; None if none is."""
+    def _domain_plan(
+        self, cover: TEM, witness: _Witness, shown: tuple[str, ...] | None = None
+    ) -> tuple[str, ...] | None:
+        """A plan of `cover`, not of the model, valid under the domain; None if none is.
+
+        `shown` is the question's plan of `cover`, if known: a cover put aside
+        is then kept as that plan (the model plus it learns `cover` again),
+        a tenth or less of the memory of the model when thousands are.
+        """
         domain = self._domain
         assert domain is not None
         rng = self._rng
@@ -1944,7 +2014,7 @@ class TeachingSession:
             if plan is not None and plan not in self._asked:
                 return plan
             if plan is None:
-                self._hide(cover, witness)
+                self._hide(cover if shown is None else shown, witness)
                 return None
         mine = self._domain_count()
         try:
@@ -2675,6 +2745,89 @@ def _breaks_order(tree: Tree, v: int, order: Sequence[int], need: Sequence[int])
             return True
         later |= mask
     return False
+
+
+class _ForcedPairs:
+    """Which children of one s-group the preconditions order, for its cuttings.
+
+    ``before[i]`` is a bit mask of the children ``j`` such that some action
+    of child ``j`` precedes some action of child ``i`` in every valid plan
+    (:func:`_precedences`).  When every such pair is forward (``j < i``,
+    as in the first demo, which is valid: ``forward``), a cutting of the
+    run ``a..b`` puts some action before one that must precede it exactly
+    when one of its block boundaries separates a pair ``j < i`` of the run:
+    :func:`_breaks_order` of its order, in O(blocks) from the boundaries
+    that separate a pair (``bad``, worked out once per run in O(run)).
+    """
+
+    __slots__ = ("bad", "before", "forward")
+
+    def __init__(self, tree: Tree, v: int, need: Sequence[int]):
+        kids = tree.children[v]
+        assert kids is not None
+        start, end = tree.start, tree.end
+        masks = [((1 << (end[c] + 1)) - 1) ^ ((1 << start[c]) - 1) for c in kids]
+        before = []
+        forward = True
+        for i, c in enumerate(kids):
+            want = 0
+            for y in range(start[c], end[c] + 1):
+                want |= need[y]
+            mask = 0
+            for j, m in enumerate(masks):
+                if j != i and want & m:
+                    mask |= 1 << j
+                    if j > i:
+                        forward = False
+            before.append(mask)
+        self.before = before
+        self.forward = forward
+        self.bad: dict[tuple[int, int], int] = {}
+
+    def separates(self, a: int, b: int, cuts: tuple[int, ...]) -> bool:
+        """Does a boundary of the cutting `cuts` of the run ``a..b`` separate a forced pair?
+
+        `cuts` are the offsets (1..b-a) where blocks start, as in a candidate.
+        """
+        bad = self.bad.get((a, b))
+        if bad is None:
+            bad = 0
+            before = self.before
+            for i in range(a + 1, b + 1):
+                w = before[i] & ((1 << i) - (1 << a))  # the run's children before i
+                if w:
+                    lo = (w & -w).bit_length() - 1  # boundaries lo+1..i separate (lo, i)
+                    bad |= ((1 << (i - a + 1)) - 1) ^ ((1 << (lo + 1 - a)) - 1)
+            self.bad[(a, b)] = bad
+        return bool(bad) and any(bad >> o & 1 for o in cuts)
+
+
+def _cutting_may_open(tree: Tree, cand: _Candidate) -> tuple[bool, bool]:
+    """May a model above a surely hidden two-block cutting have valid plans of its own?
+
+    Its new r-group ``{B1 B2}`` (the run's two blocks, reversed) is a
+    two-child r-group, so a model above it may dissolve it into its
+    parent (when the run is the whole group, whose parent allows every
+    order) or dissolve a one-child block into it (when that child allows
+    every order): then the r-group is gone and the forced pair its blocks
+    separate need not be reversed.  Returns ``(now, later)``: whether one
+    of these merges exists in the current tree, and whether one may exist
+    in a grown model with the same group (the parent is a group, or a
+    one-child block is a group rather than an action).
+    """
+    _, v, a, b, cuts = cand
+    kids = tree.children[v]
+    assert kids is not None
+    now = later = False
+    p = tree.parent[v]
+    if a == 0 and b == len(kids) - 1 and p >= 0:
+        later = True
+        now = _full(tree, p)
+    for single, c in ((cuts[0] == 1, kids[a]), (b - a == cuts[0], kids[b])):
+        if single and tree.kind[c] != LEAF:
+            later = True
+            now = now or _full(tree, c)
+    return now, later
 
 
 def _hidden_cover(tree: Tree, cand: _Candidate, need: Sequence[int]) -> bool:

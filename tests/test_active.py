@@ -1084,3 +1084,152 @@ def test_with_a_domain_shared_counts_ask_and_end_as_counting_each_model_alone(
         want = _with_model(domain, target).count()
         assert _with_model(domain, shared[1]).count() == want
         assert all(target.accepts(p) for p in shared[1].teaching_set())
+
+
+# -- surely hidden cuttings ------------------------------------------------------------------------
+def _random_need(rng: random.Random, n: int) -> list[int]:
+    """Random forced precedences over reference positions, each forward (x < y)."""
+    need = [0] * n
+    for _ in range(rng.randint(1, n)):
+        x, y = sorted(rng.sample(range(n), 2))
+        need[y] |= 1 << x
+    return need
+
+
+def test_forced_pairs_decide_cuttings_as_the_order_check_does() -> None:
+    """``_ForcedPairs.separates`` = ``_hidden_cover`` on every cutting of random models."""
+    from templan.active import _candidates, _ForcedPairs, _hidden_cover
+
+    rng = random.Random(31)
+    seen = {True: 0, False: 0}
+    for _ in range(300):
+        n = rng.randint(3, 12)
+        tree = parse(ref_text(random_model(rng, n)))._require()
+        need = _random_need(rng, n)
+        if rng.random() < 0.2:  # a pair against the reference order: not forward
+            x, y = sorted(rng.sample(range(n), 2))
+            need[x] |= 1 << y
+        pairs = {}
+        for number, cand in enumerate(_candidates(tree)):
+            if number >= 400:
+                break
+            if cand[0] != "A":
+                continue
+            v = cand[1]
+            if v not in pairs:
+                pairs[v] = _ForcedPairs(tree, v, need)
+            want = _hidden_cover(tree, cand, need)
+            if pairs[v].forward:
+                assert pairs[v].separates(cand[2], cand[3], cand[4]) == want, (str(tree), cand)
+                seen[want] += 1
+    assert seen[True] > 500 and seen[False] > 500
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_above_a_surely_hidden_cutting_every_valid_plan_lies_in_a_cover_of_the_model(
+    seed: int,
+) -> None:
+    """Why most surely hidden cuttings need no last step (brute force, up to 7 actions).
+
+    For a cutting of an s-group that the forced precedences hide, and that
+    is not a two-block cutting whose new r-group may be dissolved
+    (``_cutting_may_open``), every plan of every cover above it that keeps
+    the precedences and that the model rejects makes, with the model, a
+    cover of the model itself: one the session asks about (or rules out)
+    before its last step.  The two-block cuttings that may be dissolved are
+    the ones it keeps for the last step, and some do have such plans.
+    """
+    from templan.active import _candidates, _cutting_may_open, _ForcedPairs, _witness
+
+    rng = random.Random(700 + seed)
+    checked = opened = 0
+    for _ in range(120):
+        n = rng.randint(3, 7)
+        model = parse(ref_text(random_model(rng, n)))
+        tree = model._require()
+        need = _random_need(rng, n)
+
+        pairs = [(x, y) for y in range(n) for x in range(n) if need[y] >> x & 1]
+
+        def keeps(
+            plan: tuple[str, ...], index: dict[str, int] = tree.index, pairs: list = pairs
+        ) -> bool:
+            at = [0] * len(plan)
+            for k, a in enumerate(plan):
+                at[index[a]] = k
+            return all(at[x] < at[y] for x, y in pairs)
+
+        covers = []
+        for cand in _candidates(tree):
+            cover = model.copy()
+            cover.add(tuple(tree.names[i] for i in _witness(tree, tree, cand).order(n)))
+            covers.append((cand, cover))
+        known = {cover.notation() for _, cover in covers}
+        for cand, cover in covers:
+            if cand[0] != "A" or not _ForcedPairs(tree, cand[1], need).separates(*cand[2:]):
+                continue
+            kept = len(cand[4]) == 1 and _cutting_may_open(tree, cand)[0]
+            ctree = cover._require()
+            for above_cand in _candidates(ctree):
+                above = cover.copy()
+                above.add(tuple(ctree.names[i] for i in _witness(ctree, tree, above_cand).order(n)))
+                for plan in above.plans():
+                    if model.accepts(plan) or not keeps(plan):
+                        continue
+                    grown = model.copy()
+                    grown.add(plan)
+                    if kept:
+                        opened += grown.notation() not in known
+                    else:
+                        assert grown.notation() in known, (str(model), cand, str(above), plan)
+                        checked += 1
+    assert checked > 300 and opened > 0
+
+
+def _random_domain_session(
+    n: int, seed: int, steps: int | None = None
+) -> tuple[TeachingSession, templan.Domain]:
+    """``bench_active_counts.py``'s session of random_<n> seed `seed`, for `steps` at most."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from random_domains import random_state_domain
+
+    from templan.active import DemoRequest, _with_model
+
+    rng = random.Random(seed)
+    domain = random_state_domain(n, rng)
+    first = tuple(domain.sample(rng))
+    free = _with_model(domain, parse("[" + " ".join(domain.actions) + "]"))
+    session = TeachingSession(first, domain=domain, ask_for_demos=True)
+    person = random.Random(0)
+    step = 0
+    while (steps is None or step < steps) and (item := session.propose()) is not None:
+        if isinstance(item, DemoRequest):
+            session.add_demo(domain.sample(person))
+        else:
+            assert free.accepts(item.plan), f"question {item.number} breaks the preconditions"
+            session.answer(domain.model.accepts(item.plan) and free.accepts(item.plan))
+        step += 1
+    return session, domain
+
+
+def test_with_a_domain_a_30_action_session_ends_at_the_valid_plans() -> None:
+    """random_30 seed 2 of ``bench_active_counts.py``: 16 CPU s before, about 1 s now."""
+    from templan.active import _with_model
+
+    session, domain = _random_domain_session(30, 2)
+    assert session.done
+    final = session.model
+    assert _with_model(domain, final).count() == domain.count()
+    assert all(domain.model.accepts(p) for p in final.teaching_set())
+
+
+def test_with_a_domain_few_surely_hidden_cuttings_are_put_aside() -> None:
+    """random_30 seed 1: a 20-child s-group whose cuttings are nearly all surely hidden.
+
+    Only the two-block cuttings whose new r-group may be dissolved wait for
+    the last step: 1,447 after 520 steps, where every surely hidden cutting
+    was put aside before (36,519, and 1.5 million after 1,445 steps).
+    """
+    session, _ = _random_domain_session(30, 1, steps=520)
+    assert not session.done
+    assert len(session._unseen) < 3000
