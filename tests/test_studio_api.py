@@ -980,13 +980,22 @@ def test_a_planner_out_of_budget_says_so(monkeypatch: pytest.MonkeyPatch) -> Non
     from templan.domain.planner import Planner
 
     original = Planner._next_leaves
+    original_completes = Planner._completes
 
-    def after_three(self: Planner) -> Any:
+    def out_of_budget(self: Planner) -> None:
         if len(self.prefix) >= 3:
             raise templan.BudgetExceededError("plan", states=9, seconds=2.0, max_seconds=2.0)
+
+    def after_three(self: Planner) -> Any:
+        out_of_budget(self)
         return original(self)
 
+    def completes_after_three(self: Planner, leaf: int) -> bool:
+        out_of_budget(self)  # a plan's check counts only the completions of its next action
+        return original_completes(self, leaf)
+
     monkeypatch.setattr(Planner, "_next_leaves", after_three)
+    monkeypatch.setattr(Planner, "_completes", completes_after_three)
     client = client_for(create_app(TEA))
     error = error_of(post(client, "/api/next", {"prefix": TEA_DEMO[:3]}), 503)
     assert error["type"] == "BudgetExceededError" and error["operation"] == "plan"
