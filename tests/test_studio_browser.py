@@ -599,13 +599,22 @@ def test_a_planner_out_of_budget_leaves_the_cards_clickable(
     from templan.domain.planner import Planner
 
     original = Planner._next_leaves
+    original_completes = Planner._completes
 
-    def tired(self: Planner) -> Any:
+    def out_of_budget(self: Planner) -> None:
         if len(self.prefix) >= 2:
             raise BudgetExceededError("plan", states=5, seconds=2.0, max_seconds=2.0)
+
+    def tired(self: Planner) -> Any:
+        out_of_budget(self)
         return original(self)
 
+    def tired_completes(self: Planner, leaf: int) -> bool:
+        out_of_budget(self)  # a plan's check counts only the completions of its next action
+        return original_completes(self, leaf)
+
     monkeypatch.setattr(Planner, "_next_leaves", tired)
+    monkeypatch.setattr(Planner, "_completes", tired_completes)
     with running(TEA) as server:
         page = open_page(browser, server.url)
         page.check("#guide")
