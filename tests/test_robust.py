@@ -876,6 +876,103 @@ def test_a_neighbour_slip_among_ten_is_set_aside() -> None:
         assert diagnose_demos(clean, max_outliers=1).suspects == ()
 
 
+# Demos with habits: three people's orders of [a b c], two of [d e f g] (eight
+# demos), each r-group's orientation at random; their model is
+# <x [a b c] [d e f g] {p q} {s r} {u t} {v w} z>.
+_HABIT_U1 = ["a b c", "a c b", "b a c", "a b c", "a c b", "a b c", "b a c", "a b c"]
+_HABIT_U2 = ["d e f g", "e g d f", "d e f g", "d e f g", "e g d f", "d e f g", "e g d f", "d e f g"]
+_HABIT_TAIL = [
+    "p q s r u t v w",
+    "p q r s u t w v",
+    "p q r s u t v w",
+    "q p r s t u w v",
+    "p q s r u t v w",
+    "p q s r u t v w",
+    "p q r s t u v w",
+    "p q r s t u v w",
+]
+HABITS = [f"x {a} {b} {c} z".split() for a, b, c in zip(_HABIT_U1, _HABIT_U2, _HABIT_TAIL)]
+
+
+def test_habit_draws_counts_habits_not_uniform_draws() -> None:
+    """Demos drawn uniformly or by lazy traversal are worth as many independent
+    draws as there are (but in about 1 set in 100, the level at which a habit is
+    seen); the habitual demos above, whose u-groups keep 4 of their 9 pairs of
+    children in one order in all 8 demos (uniform draws: 0.07 such pairs
+    expected), are worth 3."""
+    import sys
+
+    from templan.learn import positions
+    from templan.robust._diagnose import _pair_draws, habit_draws
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from bench_robust import lazy
+
+    def draws(demos: list) -> int:
+        tree = learn(demos)._require()
+        return habit_draws(tree, [positions(d, tree.index, tree.names, None) for d in demos])
+
+    assert draws(HABITS) == 3
+    m = parse("<[a b c d e] [f <g h> {i j} k] <l [m n o p]>>")
+    rng = random.Random(0)
+    for sampler in (m.sample, lambda r: lazy(m, r)):
+        fewer = 0
+        for _ in range(100):
+            k = rng.randint(4, 10)
+            fewer += draws([list(sampler(rng)) for _ in range(k)]) < k
+        assert fewer <= 3
+    # unanimous pairs: none of 36 leaves all 10 draws, 24 of 36 allow 2, 33 only 1
+    assert _pair_draws(0, [0.5] * 36, 10, 0.05) == 10
+    assert _pair_draws(24, [0.5] * 36, 10, 0.05) == 2
+    assert _pair_draws(33, [0.5] * 36, 10, 0.05) == 1
+    # lazy traversal: a pair whose first child has 9 first actions to the other's 1
+    # keeps its order in all of 10 draws with chance 0.35, so it proves no habit
+    assert _pair_draws(3, [0.9] * 3, 10, 0.05) == 10
+    # seen at 1%, then worth what shows it at 5%: one of three pairs in 7 draws
+    assert _pair_draws(1, [0.5] * 3, 7, 0.05) == 7
+    assert _pair_draws(1, [0.5] * 3, 7, 0.05, seen=0.05) == 6
+
+
+def test_a_valid_order_among_habits_is_kept_and_a_mistake_set_aside() -> None:
+    """Regression (CaptainCook4D, 2026-12-18): among habitual demos, a valid demo
+    that does c after d (one move from the others' model, 5.1 bits wider, a gap
+    chance of 0.0025) was set aside, since the slip evidence counted the other
+    eight demos as independent uniform draws; they are worth 3 (see above), and
+    the evidence of 3 draws does not make a slip of it.  A swap that widens the
+    model 6.7 bits, and a random order, are still set aside."""
+    valid = "x a b d c e f g p q r s t u v w z".split()
+    assert learn([*HABITS, valid]).accepts(valid)
+    assert diagnose_demos([*HABITS, valid], max_outliers=1).suspects == ()
+    swapped = "x a b c r e f g p q s d u t v w z".split()  # d and r swapped
+    (s,) = diagnose_demos([*HABITS, swapped], max_outliers=1).suspects
+    assert s.demo == 8 and "'d'" in s.fix and "'r'" in s.fix
+    shuffled = list(valid)
+    random.Random(3).shuffle(shuffled)
+    (s,) = diagnose_demos([*HABITS[:4], shuffled, *HABITS[4:]], max_outliers=1).suspects
+    assert s.demo == 4
+
+
+def test_captaincook_egg_sandwich_recordings_are_kept() -> None:
+    """Regression: the seven CaptainCook4D recordings of Microwave Egg Sandwich
+    whose steps follow its task graph (github.com/CaptainCook4D/annotations, step
+    ids), all valid; the fifth does s12 after s11 s8 and was set aside as a slip
+    (the other six keep s3 s1 s4 s12 first, and s11 s8 before s6 before s5 s10:
+    habits, worth 3 independent draws, not 6)."""
+    recordings = [
+        "s3 s1 s4 s12 s11 s8 s6 s5 s10 s9 s2 s7",
+        "s12 s3 s1 s4 s11 s8 s6 s9 s5 s10 s2 s7",
+        "s3 s1 s4 s12 s9 s11 s8 s6 s5 s10 s2 s7",
+        "s12 s3 s1 s4 s9 s11 s8 s6 s5 s10 s2 s7",
+        "s3 s1 s4 s11 s8 s12 s9 s6 s5 s10 s2 s7",
+        "s3 s1 s12 s4 s11 s8 s6 s5 s10 s9 s2 s7",
+        "s3 s1 s12 s4 s11 s8 s9 s6 s5 s10 s2 s7",
+    ]
+    demos = [r.split() for r in recordings]
+    assert diagnose_demos(demos, max_outliers=1).suspects == ()
+    model = learn(demos, outliers=1)
+    assert not model.report.outliers and model == learn(demos)
+
+
 def test_slip_evidence_grows_with_the_demos() -> None:
     """(K - 1) (bits - after) - log2(number of edits), the edits of a plan of 6
     actions counted by brute force."""

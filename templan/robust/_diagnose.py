@@ -64,6 +64,23 @@ its gap is large too.  So the demo with the largest widening is a
   in one of four demos is how clean demos of a task vary, in one of eleven
   it is a slip (a trade that widens the model by less than
   ``min_bits``, such as one pair reversed, is never a suspect).
+  A demo that one edit fits entirely is judged as a slip, never as a random
+  order.
+
+Habits.  The evidence counts each of the other demos as an independent
+uniform draw of the model, and recordings of people are not: people repeat
+their habits, so the others agree with each other far more than uniform
+draws would, and a valid demo that does one step elsewhere looks like a
+slip.  So the others are first judged on their own model: in how many
+pairs of children of its u-groups do all of them keep one order?  Uniform
+draws keep a pair in order with chance ``2^(1 - K)`` (more under lazy
+traversal, where a child with more first actions tends to come first; the
+larger of the two is used).  When that many pairs have a chance below 1%,
+the others show a habit, and the largest number of independent draws
+under which the agreement has a chance of 5% or more is what they are
+worth (:func:`habit_draws`; uniform and lazy draws nearly always get their
+own number).  The slip evidence and the five-demo rules count those
+draws; the gap's chance and the random-order test keep every demo.
 
 All ``K`` leave-one-out models cost O(K n) together: the generators of
 demos ``0..k-1`` and ``k+1..K-1`` are combined from prefix and suffix
@@ -83,6 +100,7 @@ from typing import TYPE_CHECKING, Any
 from .._intervals import build_tree, combine, demo_flips, demo_generator, identity_generator
 from .._tree import LEAF, R, S, Tree, U
 from ..learn import positions
+from ._detect import _first_actions
 from ._free import short
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -636,6 +654,163 @@ def _widenings(
     ]
 
 
+# -- habits: how many independent draws the demos are worth --------------------------
+
+#: The children of a u-group are compared pairwise up to this many (O(m^2 K)).
+_HABIT_PAIRS = 64
+#: The demos show a habit when as many draws as there are demos would show their
+#: agreement with a chance below this ...
+_HABIT_SEEN = 0.01
+#: ... and then they are worth the most draws that show it with at least this chance.
+_HABIT_LEVEL = 0.05
+
+
+def _child_orders(tree: Tree, pos_list: Sequence[Sequence[int]]) -> list[list[tuple[int, ...]]]:
+    """Per u-group of `tree`: the order of its children in each demo. O(K n)."""
+    n = tree.n
+    kind, children = tree.kind, tree.children
+    size = len(kind)
+    u_nodes = [v for v in tree.preorder if kind[v] == U]
+    out: list[list[tuple[int, ...]]] = [[] for _ in u_nodes]
+    if not u_nodes:
+        return out
+    bottom_up = list(reversed(tree.preorder))
+    for pos in pos_list:
+        first = list(pos) + [0] * (size - n)
+        for v in bottom_up:
+            kids = children[v]
+            assert kids is not None
+            first[v] = min(first[c] for c in kids)
+        for slot, v in enumerate(u_nodes):
+            kids = children[v]
+            assert kids is not None
+            starts = [first[c] for c in kids]
+            out[slot].append(tuple(sorted(range(len(kids)), key=starts.__getitem__)))
+    return out
+
+
+def _poisson_tail(mean: float, at_least: int) -> float:
+    """P(Poisson(mean) >= at_least)."""
+    if at_least <= 0:
+        return 1.0
+    if mean <= 0.0:
+        return 0.0
+    term = math.exp(-mean)
+    below = 0.0
+    for x in range(at_least):
+        below += term
+        term *= mean / (x + 1)
+    return max(0.0, 1.0 - below) if below < 0.999999 else _poisson_upper(mean, at_least)
+
+
+def _poisson_upper(mean: float, at_least: int) -> float:
+    """P(Poisson(mean) >= at_least), summed upwards (for a small tail)."""
+    log_term = -mean + at_least * math.log(mean) - math.lgamma(at_least + 1)
+    total = 0.0
+    x = at_least
+    while True:
+        term = math.exp(log_term)
+        total += term
+        if term < 1e-18 * total or x > at_least + 10_000:
+            return min(1.0, total)
+        x += 1
+        log_term += math.log(mean / x)
+
+
+def _pair_draws(
+    agree: int, shares: Sequence[float], k_demos: int, level: float, seen: float = _HABIT_SEEN
+) -> int:
+    """The most independent draws that `agree` unanimous pairs of children allow.
+
+    `shares` holds, per pair of children of a u-group, the chance that the
+    first comes before the second in one draw (1/2 for uniform
+    arrangements; ``w_a / (w_a + w_b)`` under lazy traversal, ``w`` the
+    number of actions that can start a child).  The pair is in the same
+    order in ``k`` independent draws with chance ``p^k + (1 - p)^k`` (at
+    least ``2^(1 - k)``, the uniform one, so this covers both ways of
+    drawing).  When `k_demos` draws show `agree` or more unanimous pairs
+    with a chance of at least `seen`, there is no habit to see and the
+    answer is `k_demos`; otherwise it is the largest ``k < k_demos`` under
+    which they have a chance of at least `level` (a Poisson tail with the
+    sum of those chances as its mean: no smaller than the exact tail above
+    the mean, so never fewer draws than the data allow).
+    """
+    if _poisson_tail(sum(p**k_demos + (1.0 - p) ** k_demos for p in shares), agree) >= seen:
+        return k_demos
+    for k in range(k_demos - 1, 1, -1):
+        mean = sum(p**k + (1.0 - p) ** k for p in shares)
+        if _poisson_tail(mean, agree) >= level:
+            return k
+    return 1
+
+
+def habit_draws(tree: Tree, pos_list: Sequence[Sequence[int]], level: float = _HABIT_LEVEL) -> int:
+    """How many independent uniform draws of `tree` the demos `pos_list` are worth.
+
+    Plans drawn uniformly from a model arrange the children of each u-group
+    independently and uniformly; people repeat habits, so their demos agree
+    more.  The statistic is the number of pairs of children of a u-group
+    that every demo keeps in one order.  In ``k`` independent draws a pair
+    does so with chance ``p^k + (1 - p)^k``, where ``p`` is the chance that
+    one child comes before the other in one draw: 1/2 for uniform
+    arrangements, ``w_a / (w_a + w_b)`` for lazy traversal (``w`` the
+    number of actions that can start a child), which is the larger, so
+    demos drawn either way are covered.  The answer is the largest ``k`` up
+    to ``len(pos_list)`` under which as many unanimous pairs or more have a
+    chance of at least `level`, once ``len(pos_list)`` draws would show them
+    with a chance below :data:`_HABIT_SEEN` (1%; :func:`_pair_draws`):
+    uniform and lazy draws get their own number in 98% to 100% of sets,
+    habitual demos fewer.  Pairs of u-groups of more than
+    :data:`_HABIT_PAIRS` children are not counted.  `pos_list` are
+    positions by the reference index of `tree`.  O(K n + K sum of m^2) for
+    u-groups of m children.
+
+    Examples
+    --------
+    >>> from templan import learn
+    >>> from templan.learn import positions
+    >>> demos = [list("abcdefgh")] * 3 + [list("bdacfheg")] * 3   # two orders, three times
+    >>> tree = learn(demos)._require()
+    >>> print(learn(demos))
+    <[a b c d] [e f g h]>
+    >>> habit_draws(tree, [positions(d, tree.index, tree.names, None) for d in demos])
+    3
+    """
+    k_demos = len(pos_list)
+    if k_demos < 3:
+        return k_demos
+    groups = _child_orders(tree, pos_list)
+    if not groups:
+        return k_demos
+    agree = 0
+    shares: list[float] = []
+    starts = _first_actions(tree)
+    u_nodes = [v for v in tree.preorder if tree.kind[v] == U]
+    for v, orders in zip(u_nodes, groups):
+        m = len(orders[0])
+        if m > _HABIT_PAIRS:
+            continue
+        kids = tree.children[v]
+        assert kids is not None
+        weight = [starts[c] for c in kids]
+        ranks = []
+        for order in orders:
+            rank = [0] * m
+            for r, c in enumerate(order):
+                rank[c] = r
+            ranks.append(rank)
+        head, rest = ranks[0], ranks[1:]
+        for a in range(m):
+            for b in range(a + 1, m):
+                shares.append(weight[a] / (weight[a] + weight[b]))
+                forward = head[a] < head[b]
+                if all((rank[a] < rank[b]) == forward for rank in rest):
+                    agree += 1
+    if not shares:
+        return k_demos
+    return _pair_draws(agree, shares, k_demos, level)
+
+
 #: How many of the widest demos are judged against the others without them.
 _CANDIDATES = 3
 #: A gap stands out on its own when its chance is below this share of `alpha`.
@@ -678,25 +853,33 @@ def _verdicts(
         if gap <= 1e-9:
             break
         tree, pos, bits = loo[k]
-        most = slip_evidence(k_demos, tree.n, bits, 0.0)  # no edit leaves less than 0
+        # what the demos are worth as independent uniform draws: the others,
+        # judged on their own model, plus this one (habits make it fewer)
+        index, names = tree.index, tree.names
+        others_pos = [positions(d, index, names, j) for j, d in enumerate(demos) if j != k]
+        draws = habit_draws(tree, others_pos) + 1
+        most = slip_evidence(draws, tree.n, bits, 0.0)  # no edit leaves less than 0
         # the largest chance of the gap that the most evidence could make up for
         level = strict
-        if k_demos >= _MADE_UP_DEMOS:
+        if draws >= _MADE_UP_DEMOS:
             level = max(strict, 2.0 ** min(0.0, most - both - math.log2(k_demos)))
         chance = gap_chance(model._require(), k_demos, gap, level)
         if chance >= level:
             continue
         after, move = _repair(tree, pos, bits)
         gain = bits - after
-        evidence = slip_evidence(k_demos, tree.n, bits, after) if move is not None else -math.inf
+        evidence = slip_evidence(draws, tree.n, bits, after) if move is not None else -math.inf
         if chance < strict:
-            random_like = bits >= _RANDOM_LIKE * _random_widening(tree)
+            # a random order keeps almost none of the groups: a demo that one
+            # edit fits entirely is judged as a slip
+            fitted = move is not None and after <= 1e-9
+            random_like = not fitted and bits >= _RANDOM_LIKE * _random_widening(tree)
             # one edit explains it: the evidence for a slip, or the edit removes
             # most of its widening, or all but what the others' widest shows
             one_edit = move is not None and (
                 evidence >= floor
                 or (
-                    k_demos >= _MADE_UP_DEMOS
+                    draws >= _MADE_UP_DEMOS
                     and gain >= _EDIT_BITS
                     and (gain >= _EDIT_SHARE * bits or after <= second + 1e-9)
                 )
@@ -755,7 +938,11 @@ def diagnose_demos(
     chance of the gap below ``alpha / 4`` or, with five demos or more, made
     up for by the evidence; or, with five demos or more and a chance below
     ``alpha / 4``, the edit removes at least 2 bits and 80% of its widening,
-    or all but the others' widest); see ``docs/robust.md``.  It
+    or all but the others' widest); see ``docs/robust.md``.  The slip
+    evidence and the five-demo rules count the other demos as the number of
+    independent draws their agreement allows (:func:`habit_draws`: fewer
+    when they repeat habits, as people do), and a demo one edit fits
+    entirely is never a random order.  It
     is set aside, the others are judged again without it, and so on, up to
     `max_outliers` demos.  For each suspect the verdict gives that edit as
     the suggested fix.
@@ -801,7 +988,9 @@ def diagnose_demos(
     4,000 draws of O(groups + K) each (at ``alpha = 0.01``; a gap that is
     not rare stops after a few), plus per-(m, K) simulations of
     u-groups kept for the process; the three widest demos are judged
-    against the others without them, O(K n) each; the best edit costs
+    against the others without them, O(K n) each, and the others' habits
+    cost O(K n + K sum of m^2) for each of them (u-groups of ``m <= 64``
+    children); the best edit costs
     O(n^3) for each of them whose gap the evidence could make up for, up to
     64 actions, O(n^2) up to 1000 and O(n) beyond.
     A mistake repeated in two demos
