@@ -1851,14 +1851,24 @@ class TeachingSession:
         budget = _DEMO_SHARE * self._n
         total = 0.0
         profiles = self._profiles
-        for stream in self._streams.values():
+        domain = self._domain is not None
+        for sig, stream in self._streams.items():
             if stream.kind != S or stream.head is None:
                 continue
             k = stream.k
+            allowed = None
+            if domain:
+                pairs = self._pairs_of(self._node_of[sig])
+                k = pairs.free_span()
+                if k < 2:
+                    continue  # the preconditions order every pair of neighbours
+                allowed = pairs.allowed() if pairs.forward else None
             profile = profiles.get(k)
             if profile is None:
                 profile = profiles[k] = _search_profile(k)
             rest, expected = _remaining(profile, stream.taken)
+            if allowed is not None:
+                expected = min(expected, allowed)  # no more questions are left to save
             prior = _hidden(k, k_demos)
             posterior = prior * rest / (1.0 - prior + prior * rest)
             total += posterior * reveal * expected
@@ -2760,7 +2770,7 @@ class _ForcedPairs:
     that separate a pair (``bad``, worked out once per run in O(run)).
     """
 
-    __slots__ = ("bad", "before", "forward")
+    __slots__ = ("_allowed", "bad", "before", "forward")
 
     def __init__(self, tree: Tree, v: int, need: Sequence[int]):
         kids = tree.children[v]
@@ -2783,12 +2793,51 @@ class _ForcedPairs:
         self.before = before
         self.forward = forward
         self.bad: dict[tuple[int, int], int] = {}
+        self._allowed: int | None = None
+
+    def free_span(self) -> int:
+        """The most consecutive children of which no two neighbours are a forced pair.
+
+        A boundary between neighbours ``i - 1`` and ``i`` that a forced pair
+        spans is a boundary of no cutting the preconditions allow, so every
+        reversal they allow lies in a run of at most this many children
+        (every child when the pairs are not all forward).
+        """
+        before = self.before
+        if not self.forward:
+            return len(before)
+        best = run = 1
+        for i in range(1, len(before)):
+            run = 1 if before[i] >> (i - 1) & 1 else run + 1
+            best = max(best, run)
+        return best
+
+    def allowed(self) -> int:
+        """How many cuttings of the group's runs separate no forced pair (kept once made).
+
+        A run ``a..b`` whose boundaries separate no pair at ``f`` of its
+        ``b - a`` offsets has ``2^f - 1`` such cuttings. O(k^3) once.
+        """
+        if self._allowed is None:
+            k = len(self.before)
+            total = 0
+            for a in range(k):
+                for b in range(a + 1, k):
+                    free = b - a - (self._bad(a, b) >> 1).bit_count()
+                    total += (1 << free) - 1
+            self._allowed = total
+        return self._allowed
 
     def separates(self, a: int, b: int, cuts: tuple[int, ...]) -> bool:
         """Does a boundary of the cutting `cuts` of the run ``a..b`` separate a forced pair?
 
         `cuts` are the offsets (1..b-a) where blocks start, as in a candidate.
         """
+        bad = self._bad(a, b)
+        return bool(bad) and any(bad >> o & 1 for o in cuts)
+
+    def _bad(self, a: int, b: int) -> int:
+        """The offsets (bits 1..b-a) of the run ``a..b`` that separate a forced pair."""
         bad = self.bad.get((a, b))
         if bad is None:
             bad = 0
@@ -2799,7 +2848,7 @@ class _ForcedPairs:
                     lo = (w & -w).bit_length() - 1  # boundaries lo+1..i separate (lo, i)
                     bad |= ((1 << (i - a + 1)) - 1) ^ ((1 << (lo + 1 - a)) - 1)
             self.bad[(a, b)] = bad
-        return bool(bad) and any(bad >> o & 1 for o in cuts)
+        return bad
 
 
 def _cutting_may_open(tree: Tree, cand: _Candidate) -> tuple[bool, bool]:

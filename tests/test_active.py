@@ -1233,3 +1233,54 @@ def test_with_a_domain_few_surely_hidden_cuttings_are_put_aside() -> None:
     session, _ = _random_domain_session(30, 1, steps=520)
     assert not session.done
     assert len(session._unseen) < 3000
+
+
+def _brute_pairs(before: list[int]) -> tuple[int, int]:
+    """(allowed cuttings, free span) of forward forced pairs `before`, by listing."""
+    from templan.active import _ForcedPairs
+
+    k = len(before)
+    pairs = _ForcedPairs.__new__(_ForcedPairs)
+    pairs.before, pairs.forward, pairs.bad, pairs._allowed = before, True, {}, None
+    allowed = 0
+    for a in range(k):
+        for b in range(a + 1, k):
+            for mask in range(1, 1 << (b - a)):
+                cuts = tuple(o for o in range(1, b - a + 1) if mask >> (o - 1) & 1)
+                # a cutting separates a pair j < i of the run when a cut lies in (j, i]
+                broken = any(
+                    before[i] >> j & 1 and any(j - a < o <= i - a for o in cuts)
+                    for i in range(a, b + 1)
+                    for j in range(a, i)
+                )
+                allowed += not broken
+    span = best = 1
+    for i in range(1, k):
+        span = 1 if before[i] >> (i - 1) & 1 else span + 1
+        best = max(best, span)
+    return allowed, best
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_forced_pairs_count_the_cuttings_they_allow(seed: int) -> None:
+    """``_ForcedPairs.allowed()`` and ``free_span()`` against listing every cutting."""
+    from templan.active import _ForcedPairs
+
+    rng = random.Random(seed)
+    k = rng.randint(2, 7)
+    density = rng.random() * 0.5
+    before = [sum(1 << j for j in range(i) if rng.random() < density) for i in range(k)]
+    pairs = _ForcedPairs.__new__(_ForcedPairs)
+    pairs.before, pairs.forward, pairs.bad, pairs._allowed = before, True, {}, None
+    assert (pairs.allowed(), pairs.free_span()) == _brute_pairs(before)
+
+
+def test_with_a_domain_demos_are_not_asked_for_reversals_the_preconditions_forbid() -> None:
+    """random_30 seed 1: its 20-child root s-group has 2,096,920 cuttings, 2,328 allowed.
+
+    The demo rule counted the search of every cutting and asked for 139
+    demos in the first 520 steps (1,071 in the whole session); it now counts
+    at most the allowed cuttings as questions a demo could save: 36 demos.
+    """
+    session, _ = _random_domain_session(30, 1, steps=520)
+    assert session.demos_shown < 60
