@@ -394,24 +394,29 @@ def deep_r_chain(n: int) -> Domain:
     return Domain.from_dict({"actions": actions, "model": text})
 
 
+def _counting_completions(domain: Domain) -> list[int]:
+    """Count the calls of `domain`'s engine's ``completions_after``: in the list's one item."""
+    engine = domain._engine()
+    counted = engine.completions_after
+    calls = [0]
+
+    def counting(*args: object) -> int:
+        calls[0] += 1
+        return counted(*args)  # type: ignore[arg-type]
+
+    engine.completions_after = counting  # type: ignore[method-assign]
+    return calls
+
+
 def test_plans_with_state_count_a_candidate_only_when_the_walk_gets_there() -> None:
     # Every step offered ~n/2 candidates and each count walks the n open groups, so the
     # first plan of a 400-deep chain took 30 s (O(n^3)); the walk now counts the
     # candidates it tries, one or two a step here (found by the k20aud audit).
     domain = deep_r_chain(120)
-    engine = domain._engine()
-    calls = 0
-    counted = engine.completions_after
-
-    def counting(*args: object) -> int:
-        nonlocal calls
-        calls += 1
-        return counted(*args)  # type: ignore[arg-type]
-
-    engine.completions_after = counting  # type: ignore[method-assign]
+    calls = _counting_completions(domain)
     plans = list(domain.plans(limit=3))
     assert len(plans) == 3 and all(domain.accepts(p) for p in plans)
-    assert calls <= 3 * 120
+    assert calls[0] <= 3 * 120
     small = deep_r_chain(8)  # the same walk, every plan, against brute force
     valid = [p for p in itertools.permutations(sorted(small.actions)) if small.accepts(p)]
     got = list(small.plans())
@@ -469,23 +474,14 @@ def test_a_step_counts_the_completions_of_its_own_action_only() -> None:
     actions["read"] = {"requires": ["f"]}
     domain = Domain.from_dict({"actions": actions, "initial": ["f"]})
     planner = domain.planner()
-    engine = domain._engine()
-    calls = 0
-    counted = engine.completions_after
-
-    def counting(*args: object) -> int:
-        nonlocal calls
-        calls += 1
-        return counted(*args)  # type: ignore[arg-type]
-
-    engine.completions_after = counting  # type: ignore[method-assign]
-    assert planner.is_valid("x0") and calls == 1
-    assert not planner.is_valid("use") and calls == 2  # 'read' could never run
+    calls = _counting_completions(domain)
+    assert planner.is_valid("x0") and calls[0] == 1
+    assert not planner.is_valid("use") and calls[0] == 2  # 'read' could never run
     with pytest.raises(PlanError, match="dead end"):
         planner.step("use")  # the message lists the valid next actions: those are counted
-    calls = 0
+    calls[0] = 0
     planner.step("read")
-    assert calls == 1
+    assert calls[0] == 1
     assert set(planner.valid_next()) == set(actions) - {"read"}
 
 
