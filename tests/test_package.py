@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
@@ -111,4 +112,6 @@ def test_a_failing_property_test_is_reported_as_a_failure(tmp_path: Path) -> Non
         timeout=300,
     )
     assert "INTERNALERROR" not in result.stdout + result.stderr
-    assert "1 failed" in result.stdout and "Falsifying example" in result.stdout
+    # the example, shrunk to x=5: "Falsifying example: test_small(x=5)" before
+    # hypothesis 6.16x, "Failing test case: test_small(\n    x=5,\n)" since
+    assert "1 failed" in result.stdout and re.search(r"\bx=5\b", result.stdout)
