@@ -2816,15 +2816,23 @@ class _ForcedPairs:
         """How many cuttings of the group's runs separate no forced pair (kept once made).
 
         A run ``a..b`` whose boundaries separate no pair at ``f`` of its
-        ``b - a`` offsets has ``2^f - 1`` such cuttings. O(k^3) once.
+        ``b - a`` offsets has ``2^f - 1`` such cuttings.  The offsets that
+        separate a pair grow with ``b`` as in :meth:`_bad`, so each start
+        ``a`` extends its run one child at a time: O(k^2) steps on k-bit
+        masks, once, and nothing kept per run.
         """
         if self._allowed is None:
-            k = len(self.before)
+            before = self.before
+            k = len(before)
             total = 0
             for a in range(k):
+                bad = 0
                 for b in range(a + 1, k):
-                    free = b - a - (self._bad(a, b) >> 1).bit_count()
-                    total += (1 << free) - 1
+                    w = before[b] & ((1 << b) - (1 << a))  # the run's children before b
+                    if w:
+                        lo = (w & -w).bit_length() - 1  # offsets lo+1-a .. b-a separate (lo, b)
+                        bad |= ((1 << (b - a + 1)) - 1) ^ ((1 << (lo + 1 - a)) - 1)
+                    total += (1 << (b - a - bad.bit_count())) - 1
             self._allowed = total
         return self._allowed
 
