@@ -1191,8 +1191,9 @@ def _walk(executor: Any, prefix: Sequence[str]) -> Any:
     return executor
 
 
-def _print_next(executor: Any, as_json: bool) -> None:
-    valid = list(executor.valid_next())
+def _print_next(executor: Any, as_json: bool, valid: list[str] | None = None) -> None:
+    if valid is None:
+        valid = list(executor.valid_next())
     if as_json:
         emit_json({"prefix": list(executor.prefix), "next": valid, "done": bool(executor.done)})
         return
@@ -2104,7 +2105,14 @@ def domain_next(
     """
     dom = _load_domain(domain_file)
     planner = _walk(dom.planner(**_budget(max_states, max_seconds)), plan_words(prefix))
-    _print_next(planner, as_json)
+    valid = list(planner.valid_next())
+    if not valid and not planner.done:
+        # only with no prefix: a prefix into a dead end is refused by the walk
+        raise UserError(
+            f"{domain_file}: the domain has no valid plan, so no action can come next"
+            " (see templan domain lint)"
+        )
+    _print_next(planner, as_json, valid)
 
 
 def _diagnostic(path: str, diag: Any) -> dict[str, Any]:

@@ -241,6 +241,8 @@ def test_learn_refuses_to_overwrite_its_input(tmp_path: Path) -> None:
         (["teach"], "the domain has no valid plan, so nothing can be shown"),
         (["domain", "sample"], "the domain has no valid plan to sample"),
         (["domain", "sample", "--json"], "the domain has no valid plan to sample"),
+        (["domain", "next"], "the domain has no valid plan, so no action can come next"),
+        (["domain", "next", "--json"], "the domain has no valid plan, so no action can come next"),
     ],
 )
 def test_a_domain_without_plans_is_named_in_the_error(
