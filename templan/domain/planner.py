@@ -40,6 +40,7 @@ from .rules import (
     BACKWARD,
     BOTH,
     FORWARD,
+    _comparability,
     _components,
     count_linear_extensions,
     linear_extensions,
@@ -84,19 +85,6 @@ def _permutations_factory(kids: Sequence[int]) -> Callable[[], Iterator[list[int
         return map(list, itertools.permutations(kids))
 
     return factory
-
-
-def _comparability(preds: Sequence[int]) -> list[int]:
-    """Bitmask neighbours of each element in the graph of the precedences `preds`."""
-    adj = [0] * len(preds)
-    for i, mask in enumerate(preds):
-        m = mask
-        while m:
-            bit = m & -m
-            m ^= bit
-            adj[i] |= bit
-            adj[bit.bit_length() - 1] |= 1 << i
-    return adj
 
 
 def _weights(

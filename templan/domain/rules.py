@@ -216,6 +216,19 @@ def count_orders(tree: Tree, rules: NodeRules, budget: Budget | None = None) -> 
     return total << flips
 
 
+def _comparability(preds: Sequence[int]) -> list[int]:
+    """Bitmask neighbours of each element in the graph of the precedences `preds`."""
+    adj = [0] * len(preds)
+    for i, mask in enumerate(preds):
+        m = mask
+        while m:
+            bit = m & -m
+            m ^= bit
+            adj[i] |= bit
+            adj[bit.bit_length() - 1] |= 1 << i
+    return adj
+
+
 def _components(mask: int, adj: Sequence[int]) -> list[int]:
     """Connected components (bitmasks) of the comparability graph on `mask`."""
     comps = []
@@ -274,15 +287,7 @@ def count_linear_extensions(
         return math.factorial(bin(full).count("1"))
     if mask is None and _has_cycle(preds):
         return 0
-    adj = [0] * k
-    for i, mask in enumerate(preds):
-        m = mask
-        while m:
-            bit = m & -m
-            m ^= bit
-            j = bit.bit_length() - 1
-            adj[i] |= bit
-            adj[j] |= 1 << i
+    adj = _comparability(preds)
     fact = math.factorial
     if memo is None:
         memo = {}
