@@ -665,15 +665,17 @@ _HABIT_SEEN = 0.01
 _HABIT_LEVEL = 0.05
 
 
-def _child_orders(tree: Tree, pos_list: Sequence[Sequence[int]]) -> list[list[tuple[int, ...]]]:
-    """Per u-group of `tree`: the order of its children in each demo. O(K n)."""
+def _child_orders(
+    tree: Tree, pos_list: Sequence[Sequence[int]]
+) -> list[tuple[int, list[tuple[int, ...]]]]:
+    """Per u-group `v` of `tree`: ``(v, the order of its children in each demo)``. O(K n)."""
     n = tree.n
     kind, children = tree.kind, tree.children
     size = len(kind)
     u_nodes = [v for v in tree.preorder if kind[v] == U]
     out: list[list[tuple[int, ...]]] = [[] for _ in u_nodes]
     if not u_nodes:
-        return out
+        return []
     bottom_up = list(reversed(tree.preorder))
     for pos in pos_list:
         first = list(pos) + [0] * (size - n)
@@ -686,7 +688,7 @@ def _child_orders(tree: Tree, pos_list: Sequence[Sequence[int]]) -> list[list[tu
             assert kids is not None
             starts = [first[c] for c in kids]
             out[slot].append(tuple(sorted(range(len(kids)), key=starts.__getitem__)))
-    return out
+    return list(zip(u_nodes, out))
 
 
 def _poisson_tail(mean: float, at_least: int) -> float:
@@ -785,20 +787,14 @@ def habit_draws(tree: Tree, pos_list: Sequence[Sequence[int]], level: float = _H
     agree = 0
     shares: list[float] = []
     starts = _first_actions(tree)
-    u_nodes = [v for v in tree.preorder if tree.kind[v] == U]
-    for v, orders in zip(u_nodes, groups):
+    for v, orders in groups:
         m = len(orders[0])
         if m > _HABIT_PAIRS:
             continue
         kids = tree.children[v]
         assert kids is not None
         weight = [starts[c] for c in kids]
-        ranks = []
-        for order in orders:
-            rank = [0] * m
-            for r, c in enumerate(order):
-                rank[c] = r
-            ranks.append(rank)
+        ranks = [_to_pos(order) for order in orders]
         head, rest = ranks[0], ranks[1:]
         for a in range(m):
             for b in range(a + 1, m):
