@@ -2816,22 +2816,14 @@ class _ForcedPairs:
         """How many cuttings of the group's runs separate no forced pair (kept once made).
 
         A run ``a..b`` whose boundaries separate no pair at ``f`` of its
-        ``b - a`` offsets has ``2^f - 1`` such cuttings.  The offsets that
-        separate a pair grow with ``b`` as in :meth:`_bad`, so each start
-        ``a`` extends its run one child at a time: O(k^2) steps on k-bit
-        masks, once, and nothing kept per run.
+        ``b - a`` offsets has ``2^f - 1`` such cuttings; each start ``a``
+        extends its run one child at a time (:meth:`_grown`): O(k^2) steps
+        on k-bit masks, once, and nothing kept per run.
         """
         if self._allowed is None:
-            before = self.before
-            k = len(before)
             total = 0
-            for a in range(k):
-                bad = 0
-                for b in range(a + 1, k):
-                    w = before[b] & ((1 << b) - (1 << a))  # the run's children before b
-                    if w:
-                        lo = (w & -w).bit_length() - 1  # offsets lo+1-a .. b-a separate (lo, b)
-                        bad |= ((1 << (b - a + 1)) - 1) ^ ((1 << (lo + 1 - a)) - 1)
+            for a in range(len(self.before)):
+                for b, bad in enumerate(self._grown(a), start=a + 1):
                     total += (1 << (b - a - bad.bit_count())) - 1
             self._allowed = total
         return self._allowed
@@ -2841,22 +2833,26 @@ class _ForcedPairs:
 
         `cuts` are the offsets (1..b-a) where blocks start, as in a candidate.
         """
-        bad = self._bad(a, b)
-        return bool(bad) and any(bad >> o & 1 for o in cuts)
-
-    def _bad(self, a: int, b: int) -> int:
-        """The offsets (bits 1..b-a) of the run ``a..b`` that separate a forced pair."""
         bad = self.bad.get((a, b))
         if bad is None:
-            bad = 0
-            before = self.before
-            for i in range(a + 1, b + 1):
-                w = before[i] & ((1 << i) - (1 << a))  # the run's children before i
-                if w:
-                    lo = (w & -w).bit_length() - 1  # boundaries lo+1..i separate (lo, i)
-                    bad |= ((1 << (i - a + 1)) - 1) ^ ((1 << (lo + 1 - a)) - 1)
-            self.bad[(a, b)] = bad
-        return bad
+            bad = self.bad[(a, b)] = next(itertools.islice(self._grown(a), b - a - 1, None))
+        return bool(bad) and any(bad >> o & 1 for o in cuts)
+
+    def _grown(self, a: int) -> Iterator[int]:
+        """For b = a+1, a+2, ...: the offsets (bits 1..b-a) of run ``a..b`` separating a pair.
+
+        A pair ``j < b`` of the run with child ``j`` forced before ``b`` is
+        separated by the offsets ``j+1-a .. b-a``; those of run ``a..b`` are
+        those of ``a..b-1`` and the ones child ``b`` adds (its lowest ``j``).
+        """
+        before = self.before
+        bad = 0
+        for b in range(a + 1, len(before)):
+            w = before[b] & ((1 << b) - (1 << a))  # the run's children forced before b
+            if w:
+                lo = (w & -w).bit_length() - 1
+                bad |= ((1 << (b - a + 1)) - 1) ^ ((1 << (lo + 1 - a)) - 1)
+            yield bad
 
 
 def _cutting_may_open(tree: Tree, cand: _Candidate) -> tuple[bool, bool]:
