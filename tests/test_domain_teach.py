@@ -184,3 +184,47 @@ def test_a_domain_without_plans_cannot_be_taught() -> None:
     domain = Domain.from_dict({"actions": {"a": {"requires": ["x"]}, "b": {}}})
     with pytest.raises(templan.TemplanError, match="no valid plan"):
         domain.teaching_set()
+
+
+def test_deep_chain_teaching_set_draws_its_witnesses() -> None:
+    # Step 1 walked to every witness, counting the completions of every candidate at
+    # every step (each O(depth)): 45,078 counts and 5.4 s at depth 150.  A witness is
+    # now first drawn uniformly from the valid plans and kept if the learned model
+    # rejects it, which it does here nearly always.
+    from test_domain_planner import _counting_completions, deep_r_chain
+
+    domain = deep_r_chain(150)
+    calls = _counting_completions(domain)
+    taught = domain.teaching_set()
+    assert all(domain.validate(p) for p in taught)
+    assert templan.learn(list(taught)) == taught.model
+    assert len(taught) == 3 and taught.minimal
+    assert calls[0] <= 2 * 150
+
+
+def test_witness_is_a_plan_the_learned_model_rejects() -> None:
+    # Both ways of drawing a witness (rejection, and the walk it falls back on) give a
+    # valid plan outside the learned model, and together they give each such plan.
+    from templan.domain import teach
+    from templan.domain.teach import _with_model
+
+    domain = Domain.from_dict(
+        {
+            "actions": {"a": {}, "b": {"after": ["a"]}, "c": {}, "d": {}},
+            "model": "[{a b} c d]",
+        }
+    )
+    learned = templan.learn([("a", "b", "c", "d")])
+    sub = _with_model(domain, learned)._engine()
+    eng = domain._engine()
+    valid = {p for p in itertools.permutations("abcd") if domain.accepts(p)}
+    outside = {p for p in valid if not learned.accepts(p)}
+    for draws in (teach._WITNESS_DRAWS, 0):
+        old, teach._WITNESS_DRAWS = teach._WITNESS_DRAWS, draws
+        try:
+            rng = random.Random(3)
+            budget = teach.Budget("t", None, None)
+            seen = {teach._witness(eng, sub, rng, budget) for _ in range(300)}
+        finally:
+            teach._WITNESS_DRAWS = old
+        assert seen == outside, draws

@@ -191,8 +191,26 @@ def _with_model(domain: Domain, model: TEM, after: Sequence[tuple[str, str]] = (
     )
 
 
+#: Uniform draws of a valid plan tried before :func:`_witness` walks.
+_WITNESS_DRAWS = 8
+
+
 def _witness(eng: _Engine, sub: _Engine, rng: random.Random, budget: Budget) -> tuple[str, ...]:
-    """A valid plan of `eng`'s domain that `sub`'s model rejects, drawn uniformly."""
+    """A valid plan of `eng`'s domain that `sub`'s model rejects, drawn uniformly.
+
+    First by rejection: up to :data:`_WITNESS_DRAWS` plans drawn uniformly
+    from the domain's valid plans (O(n) each once counted), the first one
+    `sub`'s model rejects kept; that is a uniform draw from the plans `sub`
+    rejects.  If all are accepted (`sub` keeps most valid plans), a walk
+    draws one directly, each next action weighed by its valid completions
+    under the domain minus those under `sub` (O(n) completions per step,
+    each O(depth)): uniform as well, so the mixture is.
+    """
+    model = sub.model
+    for _ in range(_WITNESS_DRAWS):
+        plan = eng.sample(rng, budget)
+        if not model.accepts(plan):
+            return plan
     names = eng.names
     ex = Executor(eng.model)
     ex2: Executor | None = Executor(sub.model)
@@ -557,7 +575,7 @@ def _construct(
     low: int,
     rng: random.Random,
     budget: Budget,
-    tries: int = 3,
+    tries: int = 6,
 ) -> list[tuple[str, ...]] | None:
     """Build valid demos one at a time, each fixing what the others have not shown.
 
