@@ -1,6 +1,6 @@
 """Active teaching with and without a domain: questions asked, side by side.
 
-    python benchmarks/bench_active_domain.py [--seeds 3] [--sizes 10,20]
+    python benchmarks/bench_active_domain.py [--seeds 3] [--sizes 10,20] [--cap S] [--domain-only]
 
 A :class:`templan.active.TeachingSession` starts from one valid demo and
 asks until it is done; the person is simulated from a hidden task: a plan
@@ -19,6 +19,11 @@ listing them up to 5,000), and every plan it proposes must keep the
 preconditions (checked).  Without the domain the person must reject every
 plan that breaks a precondition, so the session may end at a narrower
 model: ``reached_plain`` counts the valid plans that model allows.
+
+Times are CPU seconds (``time.process_time``).  ``--cap S`` stops each
+session after S CPU seconds (checked between questions; the row says so and
+its model is not compared), and ``--domain-only`` skips the sessions
+without the domain, which at 30 actions and more ask for hours.
 
 Each row also gives the time the session with the domain took per question
 (from ``propose()`` to the question, or to the end): the median, the
@@ -56,18 +61,30 @@ from templan.domain.teach import _with_model
 from harness import machine, write_csv
 
 
-def teach(task: Domain, first: tuple[str, ...], *, use_domain: bool) -> dict[str, float]:
-    """One session against `task`; its questions, wrong proposals and final model."""
+def teach(
+    task: Domain, first: tuple[str, ...], *, use_domain: bool, cap: float | None = None
+) -> dict[str, float]:
+    """One session against `task`; its questions, wrong proposals and final model.
+
+    Times are CPU seconds (``time.process_time``); with `cap`, the session
+    stops once it has spent that many (checked between questions) and
+    ``ended`` is False.
+    """
     target = task.model
     loose = _with_model(task, parse("[" + " ".join(task.actions) + "]"))  # preconditions only
     session = TeachingSession(list(first), domain=task if use_domain else None)
     proposed_invalid = 0
     per_question = []  # seconds the session took to come up with each question (or to end)
-    t0 = time.perf_counter()
+    clock = time.process_time
+    t0 = clock()
+    ended = True
     while True:
-        t = time.perf_counter()
+        if cap is not None and clock() - t0 > cap:
+            ended = False
+            break
+        t = clock()
         question = session.propose()
-        per_question.append(time.perf_counter() - t)
+        per_question.append(clock() - t)
         if question is None:
             break
         plan = list(question.plan)
@@ -75,9 +92,10 @@ def teach(task: Domain, first: tuple[str, ...], *, use_domain: bool) -> dict[str
         if use_domain and not keeps:
             proposed_invalid += 1
         session.answer(keeps and target.accepts(plan))
-    seconds = time.perf_counter() - t0
+    seconds = clock() - t0
     half = len(per_question) // 2
     return {
+        "ended": ended,
         "questions": session.questions_asked,
         "proposed_invalid": proposed_invalid,
         "seconds": seconds,
@@ -98,18 +116,30 @@ def same_valid_plans(task: Domain, model: TEM) -> bool:
     return count > 5000 or set(mine.plans()) == set(task.plans())
 
 
-def run_case(kind: str, task: Domain, first: tuple[str, ...]) -> dict[str, object]:
-    plain = teach(task, first, use_domain=False)
-    with_domain = teach(task, first, use_domain=True)
+def run_case(
+    kind: str,
+    task: Domain,
+    first: tuple[str, ...],
+    cap: float | None = None,
+    plain_too: bool = True,
+) -> dict[str, object]:
+    plain = teach(task, first, use_domain=False, cap=cap) if plain_too else None
+    with_domain = teach(task, first, use_domain=True, cap=cap)
+    if plain is None:
+        plain = {"questions": "", "seconds": float("nan"), "ended": ""}
+        reached: object = ""
+    else:
+        reached = _with_model(task, plain["model"]).count()  # type: ignore[arg-type]
     return {
         "case": kind,
         "actions": len(task.actions),
         "valid_plans": task.count(),
         "questions_plain": plain["questions"],
-        "reached_plain": _with_model(task, plain["model"]).count(),  # type: ignore[arg-type]
+        "reached_plain": reached,
         "questions_domain": with_domain["questions"],
+        "ended_domain": with_domain["ended"],
         "invalid_proposed": with_domain["proposed_invalid"],
-        "same_valid_plans": same_valid_plans(task, with_domain["model"]),  # type: ignore[arg-type]
+        "same_valid_plans": with_domain["ended"] and same_valid_plans(task, with_domain["model"]),  # type: ignore[arg-type]
         "seconds_plain": round(plain["seconds"], 3),
         "seconds_domain": round(with_domain["seconds"], 3),
         # per question with the domain: median, slowest, median of each half of the session
@@ -129,7 +159,16 @@ def main(argv: list[str] | None = None) -> int:
         help="shipped domains to teach (comma-separated)",
     )
     parser.add_argument("--sizes", default="10,20", help="actions of the random domains")
+    parser.add_argument(
+        "--cap", type=float, default=None, help="stop a session after this many CPU seconds"
+    )
+    parser.add_argument(
+        "--domain-only",
+        action="store_true",
+        help="teach only with the domain (without it, 30 actions and more take hours)",
+    )
     args = parser.parse_args(argv)
+    plain_too = not args.domain_only
     print(machine())
     rows: list[dict[str, object]] = []
     for path in sorted(
@@ -138,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
         if p.parent.name in args.domains.split(",")
     ):
         task = load_domain(path)
-        rows.append(run_case(path.parent.name, task, task.demonstrations[0]))
+        rows.append(run_case(path.parent.name, task, task.demonstrations[0], args.cap, plain_too))
         print(_line(rows[-1]), flush=True)
     for n in (int(s) for s in args.sizes.split(",")):
         group = []
@@ -146,11 +185,11 @@ def main(argv: list[str] | None = None) -> int:
             rng = random.Random(1000 * n + seed)
             task = random_state_domain(n, rng)
             first = task.sample(rng)
-            group.append(run_case(f"random {n}, seed {seed}", task, first))
+            group.append(run_case(f"random {n}, seed {seed}", task, first, args.cap, plain_too))
         rows.extend(group)
-        plain = [int(r["questions_plain"]) for r in group]  # type: ignore[call-overload]
+        plain = [int(r["questions_plain"] or 0) for r in group]  # type: ignore[call-overload]
         dom = [int(r["questions_domain"]) for r in group]  # type: ignore[call-overload]
-        ratio = statistics.median(d / p for d, p in zip(dom, plain) if p)
+        ratio = statistics.median([d / p for d, p in zip(dom, plain) if p] or [float("nan")])
         invalid = sum(int(r["invalid_proposed"]) for r in group)  # type: ignore[call-overload]
         exact = sum(bool(r["same_valid_plans"]) for r in group)
         reached = sum(r["reached_plain"] == r["valid_plans"] for r in group)
@@ -165,7 +204,11 @@ def main(argv: list[str] | None = None) -> int:
         )
     header = list(rows[0])
     write_csv("active_domain", header, [[r[h] for h in header] for r in rows])
-    bad = [r for r in rows if not r["same_valid_plans"] or r["invalid_proposed"]]
+    bad = [
+        r
+        for r in rows
+        if (r["ended_domain"] and not r["same_valid_plans"]) or r["invalid_proposed"]
+    ]
     if bad:
         print(
             f"FAILED: {len(bad)} sessions with the domain ended elsewhere"
@@ -179,7 +222,8 @@ def _line(row: dict[str, object]) -> str:
     return (
         f"{row['case']:20} {row['actions']:3} actions, {row['valid_plans']:>5} valid plans:"
         f" {row['questions_plain']:4} questions without the domain, {row['questions_domain']:4}"
-        f" with it; invalid proposals {row['invalid_proposed']}; task's valid plans reached"
+        f" with it{'' if row['ended_domain'] else ' (stopped at the cap)'};"
+        f" invalid proposals {row['invalid_proposed']}; task's valid plans reached"
         f" without the domain {row['reached_plain']}, with it {row['same_valid_plans']};"
         f" {row['seconds_plain']} s / {row['seconds_domain']} s; per question with the domain:"
         f" median {row['median_question_domain']} s (halves {row['median_first_half_domain']}"

@@ -774,10 +774,12 @@ class _Stream:
 
     __slots__ = ("head", "items", "k", "kind", "taken")
 
-    def __init__(self, kind: int, k: int):
+    def __init__(self, kind: int, k: int, items: Iterator[tuple[float, _Candidate]] | None = None):
         self.kind = kind
         self.k = k
-        if kind == S:
+        if items is not None:  # an s-group's cuttings the preconditions allow
+            self.items = items
+        elif kind == S:
             self.items: Iterator[tuple[float, _Candidate]] = _s_group_candidates(0, k)
         elif kind == R and k >= 3:
             self.items = _r_group_candidates(0, k)
@@ -792,6 +794,131 @@ class _Stream:
             self.taken += 1
             self.head = next(self.items, None)
         return head
+
+
+def _class_extra(j: int, t: int) -> float:
+    """The class cost of :func:`_cuttings` (j blocks of several children, t children in
+    them), computed as it does, so that equal keys stay equal."""
+    if j == 0:
+        return 0.0
+    if t == 2 * j:
+        return _DELTA_A * j + _DELTA_B * 2 * j
+    return _DELTA_A * j + _DELTA_B * t
+
+
+def _allowed_run_cuttings(
+    a: int, L: int, free: list[int], base: float
+) -> Iterator[tuple[tuple[Any, ...], tuple[int, ...]]]:
+    """The cuttings of one run whose cuts all lie at `free` offsets, by key.
+
+    A cutting is a path 0 -> cut -> ... -> L through the free offsets
+    (not the one step 0 -> L); its key adds ``-log p(size)`` over its
+    blocks, so a best-first search whose estimate is the exact cheapest
+    rest of the path (O(|free|^2) once) lists them cheapest first, lazily.
+    Cuttings of equal key come in the order of :func:`_cuttings` (class,
+    partition, arrangement).  Yields ``(order, cuts)``, `order` the tuple
+    the stream of the group sorts by.
+    """
+    nodes = [0, *free, L]
+    cost = [0.0] + [-math.log(_p_block(size)) for size in range(1, L + 1)]
+    h = {L: 0.0}
+    for i in range(len(nodes) - 2, -1, -1):
+        u = nodes[i]
+        h[u] = min(cost[w - u] + h[w] for w in nodes[i + 1 :] if not (u == 0 and w == L))
+    after = {u: nodes[i + 1 :] for i, u in enumerate(nodes)}
+    heap: list[tuple[float, int, tuple[int, ...]]] = [(h[0], 0, ())]
+    group: list[tuple[tuple[Any, ...], tuple[int, ...]]] = []
+    level = None
+    while heap:
+        f, u, cuts = heapq.heappop(heap)
+        if u == L:
+            rounded = round(f, 9)
+            if rounded != level and group:
+                group.sort()
+                yield from group
+                group = []
+            level = rounded
+            edges = (0, *cuts[:-1], L)
+            sizes = tuple(y - x for x, y in zip(edges, edges[1:]))
+            multi = sorted((x for x in sizes if x > 1), reverse=True)
+            j, t = len(multi), sum(multi)
+            key = base + _class_extra(j, t)
+            group.append(((key, L, j, t, tuple(-x for x in multi), sizes, a), cuts[:-1]))
+            continue
+        g = f - h[u]
+        for w in after[u]:
+            if u == 0 and w == L:
+                continue
+            heapq.heappush(heap, (g + cost[w - u] + h[w], w, (*cuts, w)))
+    group.sort()
+    yield from group
+
+
+def _allowed_candidates(
+    k: int, pairs: _ForcedPairs, inner: Sequence[bool] = (), whole: bool = False
+) -> Iterator[tuple[float, _Candidate]]:
+    """The cuttings of an s-group's runs that separate no forced pair, by key.
+
+    The same keys and order as :func:`_s_group_candidates` with the others
+    left out, without listing those: a run ``a..b`` may be cut only at the
+    offsets where no forced pair of it is separated (:meth:`_ForcedPairs._grown`),
+    and :func:`_allowed_run_cuttings` lists its cuttings at those, cheapest
+    first.  The runs of a length are opened when the cheapest cutting of
+    that length comes up.  O(run + free offsets) per cutting.
+
+    The two-block cuttings that separate a pair but that a model above may
+    dissolve (:func:`_cutting_may_open`, ``later``) are listed too, in
+    their place: those of the whole group when `whole` (it has a parent),
+    and those whose one-child block is a group (``inner[i]``: child ``i``
+    is not an action).
+    """
+    log_z = _log_z(k)
+    heap: list[tuple[tuple[Any, ...], int, Any]] = []
+    tick = itertools.count()
+    for L in range(2, k + 1):
+        base = _run_key(L, k) + (L * _C1 + log_z[L])
+        heap.append(((base, L, -1), next(tick), None))
+    heapq.heapify(heap)
+    while heap:
+        order, _, item = heapq.heappop(heap)
+        if item is None:  # open the runs of this length
+            L = order[1]
+            run = _run_key(L, k)
+            for a in range(k - L + 1):
+                bad = next(itertools.islice(pairs._grown(a), L - 2, None))
+                free = [o for o in range(1, L) if not bad >> o & 1]
+                two = [o for o in range(1, L) if bad >> o & 1]
+                if not (whole and k == L):
+                    first, last = inner[a], inner[a + L - 1]
+                    two = [o for o in two if (o == 1 and first) or (o == L - 1 and last)]
+                for o in two:
+                    sizes = (o, L - o)
+                    multi = sorted((x for x in sizes if x > 1), reverse=True)
+                    j, t = len(multi), sum(multi)
+                    key = run + (L * _C1 + log_z[L] + _class_extra(j, t))
+                    order2 = (key, L, j, t, tuple(-x for x in multi), sizes, a)
+                    heapq.heappush(heap, (order2, next(tick), (iter(()), (o,))))
+                if not free:
+                    continue
+                stream = _rebased(_allowed_run_cuttings(a, L, free, L * _C1 + log_z[L]), run)
+                first = next(stream, None)
+                if first is not None:
+                    heapq.heappush(heap, (first[0], next(tick), (stream, first[1])))
+            continue
+        stream, cuts = item
+        a, L = order[6], order[1]
+        yield order[0], ("A", 0, a, a + L - 1, cuts)
+        nxt = next(stream, None)
+        if nxt is not None:
+            heapq.heappush(heap, (nxt[0], next(tick), (stream, nxt[1])))
+
+
+def _rebased(
+    stream: Iterator[tuple[tuple[Any, ...], tuple[int, ...]]], run: float
+) -> Iterator[tuple[tuple[Any, ...], tuple[int, ...]]]:
+    """`stream` with ``run +`` its keys, added as :func:`_s_group_candidates` adds them."""
+    for order, cuts in stream:
+        yield (run + order[0], *order[1:]), cuts
 
 
 def _signature(tree: Tree, v: int) -> tuple[int, ...]:
@@ -1182,6 +1309,9 @@ class TeachingSession:
         # Forced pairs of an s-group's children, per group signature and per node.
         self._pairs: dict[tuple[int, ...], _ForcedPairs] = {}
         self._pairs_by_node: tuple[Tree | None, dict[int, _ForcedPairs]] = (None, {})
+        # Relaxed reachability of facts for s-groups' cuttings (per group signature).
+        self._fact_masks: _FactMasks | None = None
+        self._fact_blocks: dict[tuple[int, ...], _FactBlocks] = {}
         self._hidden_cands: list[tuple[tuple[int, ...], _Candidate]] = []
         self._further: tuple[Tree | None, set[str]] = (None, set())
         self._prefixes: dict[tuple[int, int, int], list[tuple[float, _Candidate]]] = {}
@@ -1381,7 +1511,10 @@ class TeachingSession:
                     f"the demo breaks the domain's preconditions: {verdict.problems[0]}",
                     demo=len(self._shown),
                 )
-        contradicted = [f for f in self._facts if not f.valid and trial.accepts(f.plan)]
+        # The model accepts no plan answered invalid, so only a demo that changes it can.
+        contradicted = (
+            [f for f in self._facts if not f.valid and trial.accepts(f.plan)] if changed else []
+        )
         requested = isinstance(self._pending, DemoRequest)
         if contradicted and not requested:
             f = contradicted[0]
@@ -1539,7 +1672,7 @@ class TeachingSession:
             node_of[sig] = v
             stream = self._streams.get(sig)
             if stream is None:
-                stream = _Stream(tree.kind[v], len(tree.children[v]))  # type: ignore[arg-type]
+                stream = self._new_stream(v)
             streams[sig] = stream
             if stream.head is not None:
                 heap.append((stream.head[0] + offsets[v], v, sig))
@@ -1558,6 +1691,28 @@ class TeachingSession:
         self._merges = merges
         self._last_region: tuple[int, int] | None = None
         self._unseen: list[TEM | tuple[str, ...] | _Deeper] = []  # hidden covers (or plans)
+
+    def _new_stream(self, v: int) -> _Stream:
+        """The candidates of group `v`, simplest first.
+
+        With a domain whose forced pairs of an s-group's children are all
+        forward, only the cuttings that separate none
+        (:func:`_allowed_candidates`, the same order): the others are
+        surely hidden and need no last step (Theorem 4) unless they are
+        two-block cuttings that a model above may dissolve, which it lists
+        in their place for :meth:`_hide_cutting`.
+        """
+        tree = self._tree
+        k = len(tree.children[v])  # type: ignore[arg-type]
+        if self._domain is not None and tree.kind[v] == S:
+            pairs = self._pairs_of(v)
+            if pairs.forward:
+                kids = tree.children[v]
+                assert kids is not None
+                inner = [tree.kind[c] != LEAF for c in kids]
+                whole = tree.parent[v] >= 0
+                return _Stream(S, k, _allowed_candidates(k, pairs, inner, whole))
+        return _Stream(tree.kind[v], k)
 
     def _k_demos(self) -> int:
         """Demos seen: performed in the session, or those of the model it started from."""
@@ -1701,7 +1856,11 @@ class TeachingSession:
                 key = (_signature(tree, cand[1]), *cand[:1], *cand[2:])
                 surely = hidden.get(key)
                 if surely is None:
-                    surely = hidden[key] = _hidden_cover(tree, cand, need)
+                    surely = _hidden_cover(tree, cand, need)
+                    if not surely and cand[0] == "A":
+                        blocks = self._facts_of(cand[1], tree)
+                        surely = blocks is not None and blocks.hides(*cand[2:])
+                    hidden[key] = surely
                 if surely:
                     continue  # no valid plan outside `cover`, so none outside the model
             if view is None:
@@ -1944,7 +2103,11 @@ class TeachingSession:
         if typ == "A":
             pairs = self._pairs_of(v)
             if pairs.forward:
-                return pairs.separates(cand[2], cand[3], cand[4])
+                a, b, cuts = cand[2], cand[3], cand[4]
+                if pairs.separates(a, b, cuts):
+                    return True
+                blocks = self._facts_of(v)
+                return blocks is not None and blocks.hides(a, b, cuts)
         key = (_signature(tree, v), *cand[:1], *cand[2:])
         surely = self._hidden_of.get(key)
         if surely is None:
@@ -1965,6 +2128,27 @@ class TeachingSession:
                 pairs = self._pairs[sig] = _ForcedPairs(tree, v, self._need())
             by_node[1][v] = pairs
         return pairs
+
+    def _facts_of(self, v: int, tree: Tree | None = None) -> _FactBlocks | None:
+        """The :class:`_FactBlocks` of s-group `v` of `tree` (the current one by default).
+
+        Kept per group signature (reference positions, so shared by every
+        model of the session).  None when the domain has no facts.
+        """
+        masks = self._fact_masks
+        if masks is None:
+            domain = self._domain
+            assert domain is not None
+            if not domain.has_state:
+                return None
+            masks = self._fact_masks = _FactMasks(domain, self._start, self._need())
+        if tree is None:
+            tree = self._tree
+        sig = _signature(tree, v)
+        blocks = self._fact_blocks.get(sig)
+        if blocks is None:
+            blocks = self._fact_blocks[sig] = _FactBlocks(tree, v, masks)
+        return blocks
 
     def _hide_cutting(self, cand: _Candidate, plan: tuple[str, ...] | None = None) -> None:
         """A cutting of an s-group that the preconditions surely hide: put aside if need be.
@@ -2881,6 +3065,130 @@ def _cutting_may_open(tree: Tree, cand: _Candidate) -> tuple[bool, bool]:
             later = True
             now = now or _full(tree, c)
     return now, later
+
+
+class _FactMasks:
+    """A domain's facts per action, by reference position, for relaxed reachability.
+
+    ``req``, ``add`` and ``dele`` are bit masks of facts per action
+    (``dele`` without the facts the action also adds: STRIPS adds win),
+    ``need`` the forced precedences (:func:`_precedences`).  What may be
+    true when a run of positions starts, and what actions outside it may
+    add after it, are worked out once per run (:meth:`context`).
+    """
+
+    __slots__ = ("_contexts", "add", "dele", "goal", "initial", "n", "need", "req")
+
+    def __init__(self, domain: Domain, tree: Tree, need: Sequence[int]):
+        eng = domain._engine()
+        where = eng.tree.index
+        at = [where[name] for name in tree.names]
+        self.req = [eng.req[i] for i in at]
+        self.add = [eng.add[i] for i in at]
+        self.dele = [eng.dele[i] & ~eng.add[i] for i in at]
+        self.initial, self.goal = eng.initial, eng.goal
+        self.need = need
+        self.n = tree.n
+        self._contexts: dict[tuple[int, int], tuple[int, int, list[tuple[int, int]]]] = {}
+
+    def context(self, lo: int, hi: int) -> tuple[int, int, list[tuple[int, int]]]:
+        """``(entry, post, later)`` for a run of positions lo..hi kept together.
+
+        `entry`: the facts that may be true when the run starts (initial, or
+        added by an action outside it that no action of the run must
+        precede); `post`: the facts that actions outside it may add after
+        it (those no action of the run must follow); `later`: for each
+        action outside that must follow one of the run, its required facts
+        and the facts the others of `post` may add.  O(n) once per run.
+        """
+        got = self._contexts.get((lo, hi))
+        if got is not None:
+            return got
+        need, add, req = self.need, self.add, self.req
+        run = ((1 << (hi + 1)) - 1) ^ ((1 << lo) - 1)
+        before_run = 0
+        for y in range(lo, hi + 1):
+            before_run |= need[y]
+        entry = self.initial
+        post = 0
+        after: list[int] = []
+        adders: list[int] = []
+        for x in range(self.n):
+            if lo <= x <= hi:
+                continue
+            if need[x] & run:
+                after.append(x)
+            else:
+                entry |= add[x]
+            if not before_run >> x & 1:
+                post |= add[x]
+                adders.append(x)
+        later = []
+        for x in after:
+            if req[x]:
+                others = 0
+                for z in adders:
+                    if z != x:
+                        others |= add[z]
+                later.append((req[x], others))
+        got = self._contexts[(lo, hi)] = (entry, post, later)
+        return got
+
+
+class _FactBlocks:
+    """Relaxed reachability of facts for the cuttings of one s-group (Theorem 5).
+
+    ``hides(a, b, cuts)``: does no valid plan at all keep the run ``a..b``
+    of the group's children together with its blocks in reverse order?
+    Each block is taken as an unordered set of actions: a fact may be true
+    in it if it may be true when the block starts or some action of the
+    block adds it; after the block it may be true if some action adds it,
+    or it may have been true and no action of the block deletes it.  A
+    requirement outside what may be true, when the run starts (see
+    :meth:`_FactMasks.context`), in any block, or after the run (actions
+    that must follow it, and the goal), proves the cutting hidden.  Sound,
+    not complete; O(blocks + run) per cutting once the run's context is
+    known, nothing kept per cutting.
+    """
+
+    __slots__ = ("add", "dele", "facts", "req", "span")
+
+    def __init__(self, tree: Tree, v: int, facts: _FactMasks):
+        kids = tree.children[v]
+        assert kids is not None
+        start, end = tree.start, tree.end
+        self.facts = facts
+        self.span = [(start[c], end[c]) for c in kids]
+        self.req, self.add, self.dele = [], [], []
+        for c in kids:
+            r = a = d = 0
+            for x in range(start[c], end[c] + 1):
+                r |= facts.req[x]
+                a |= facts.add[x]
+                d |= facts.dele[x]
+            self.req.append(r)
+            self.add.append(a)
+            self.dele.append(d)
+
+    def hides(self, a: int, b: int, cuts: tuple[int, ...]) -> bool:
+        """Is every plan with the run ``a..b`` cut at `cuts` and reversed invalid?"""
+        req, add, dele = self.req, self.add, self.dele
+        entry, post, later = self.facts.context(self.span[a][0], self.span[b][1])
+        maybe = entry
+        edges = (0, *cuts, b - a + 1)
+        for j in range(len(edges) - 1, 0, -1):  # the last block runs first
+            r = ad = d = 0
+            for c in range(a + edges[j - 1], a + edges[j]):
+                r |= req[c]
+                ad |= add[c]
+                d |= dele[c]
+            if r & ~(maybe | ad):
+                return True
+            maybe = ad | (maybe & ~d)
+        goal = self.facts.goal
+        if goal & ~(maybe | post):
+            return True
+        return any(r & ~(maybe | others) for r, others in later)
 
 
 def _hidden_cover(tree: Tree, cand: _Candidate, need: Sequence[int]) -> bool:

@@ -1186,6 +1186,111 @@ def test_above_a_surely_hidden_cutting_every_valid_plan_lies_in_a_cover_of_the_m
     assert checked > 300 and opened > 0
 
 
+def _random_fact_domain(rng: random.Random, model: TEM) -> tuple[templan.Domain, list]:
+    """Random STRIPS facts (three, some initial, maybe a goal) over `model`'s actions."""
+    facts = ["f0", "f1", "f2"]
+    actions = {}
+    for a in model._require().names:
+        entry = {}
+        for key, chance in (("requires", 0.4), ("adds", 0.5), ("deletes", 0.4)):
+            if rng.random() < chance:
+                entry[key] = [rng.choice(facts)]
+        actions[a] = entry
+    initial = [f for f in facts if rng.random() < 0.5]
+    goal = [rng.choice(facts)] if rng.random() < 0.3 else []
+    spec = {"actions": actions, "initial": initial, "goal": goal, "model": str(model)}
+    sim = [
+        (a, set(e.get("requires", ())), set(e.get("adds", ())), set(e.get("deletes", ())))
+        for a, e in actions.items()
+    ]
+    return templan.Domain.from_dict(spec), [{x[0]: x[1:] for x in sim}, set(initial), set(goal)]
+
+
+def _runs(plan: Sequence[str], sim: list) -> bool:
+    """Do the facts of `sim` allow `plan` (requires before, adds win over deletes, goal)?"""
+    table, state, goal = sim[0], set(sim[1]), sim[2]
+    for a in plan:
+        req, add, dele = table[a]
+        if not req <= state:
+            return False
+        state = (state - dele) | add
+    return goal <= state
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_cuttings_the_facts_surely_hide_need_no_last_step(seed: int) -> None:
+    """Theorem 5 (relaxed reachability of facts), by brute force up to 7 actions.
+
+    When ``_FactBlocks.hides`` a cutting of an s-group, no order of the
+    actions at all that keeps the run together with its blocks in reverse
+    order is valid; and (not a two-block cutting that may be dissolved)
+    every valid plan of every cover above it that the model rejects makes,
+    with the model, a cover of the model.
+    """
+    from templan.active import (
+        _candidates,
+        _cutting_may_open,
+        _FactBlocks,
+        _FactMasks,
+        _ForcedPairs,
+        _precedences,
+        _witness,
+    )
+
+    rng = random.Random(900 + seed)
+    hidden = new = checked = 0
+    for _ in range(150):
+        n = rng.randint(3, 7)
+        model = parse(ref_text(random_model(rng, n)))
+        tree = model._require()
+        domain, sim = _random_fact_domain(rng, model)
+        need = _precedences(domain, tree)
+        masks = _FactMasks(domain, tree, need)
+        covers = []
+        for cand in _candidates(tree):
+            cover = model.copy()
+            cover.add(tuple(tree.names[i] for i in _witness(tree, tree, cand).order(n)))
+            covers.append((cand, cover))
+        known = {cover.notation() for _, cover in covers}
+        every = list(itertools.permutations(tree.names))
+        for cand, cover in covers:
+            if cand[0] != "A":
+                continue
+            pairs = _ForcedPairs(tree, cand[1], need)
+            if not pairs.forward or not _FactBlocks(tree, cand[1], masks).hides(*cand[2:]):
+                continue
+            hidden += 1
+            new += not pairs.separates(*cand[2:])
+            blocks = _witness(tree, tree, cand).blocks
+            lo, hi = blocks[0][0], blocks[-1][1]
+            names = tree.names
+            for plan in every:
+                at = [tree.index[a] for a in plan]
+                where = [k for k, x in enumerate(at) if lo <= x <= hi]
+                if where[-1] - where[0] != hi - lo:
+                    continue  # the run is not together
+                inner = [x for x in at if lo <= x <= hi]
+                block_of = [
+                    next(j for j, (x, y) in enumerate(blocks) if x <= z <= y) for z in inner
+                ]
+                if block_of == sorted(block_of, reverse=True):
+                    assert not _runs(plan, sim), (str(model), cand, plan)
+            if len(cand[4]) == 1 and _cutting_may_open(tree, cand)[0]:
+                continue
+            ctree = cover._require()
+            for above_cand in _candidates(ctree):
+                above = cover.copy()
+                above.add(tuple(ctree.names[i] for i in _witness(ctree, tree, above_cand).order(n)))
+                for plan in above.plans():
+                    if model.accepts(plan) or not _runs(plan, sim):
+                        continue
+                    grown = model.copy()
+                    grown.add(plan)
+                    assert grown.notation() in known, (str(model), cand, str(above), plan, names)
+                    checked += 1
+    assert hidden > 100 and new > 50 and checked > 20, (hidden, new, checked)
+
+
 def _random_domain_session(
     n: int, seed: int, steps: int | None = None
 ) -> tuple[TeachingSession, templan.Domain]:
@@ -1284,3 +1389,64 @@ def test_with_a_domain_demos_are_not_asked_for_reversals_the_preconditions_forbi
     """
     session, _ = _random_domain_session(30, 1, steps=520)
     assert session.demos_shown < 60
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_allowed_candidates_are_the_candidates_that_are_not_passed_over(seed: int) -> None:
+    """``_allowed_candidates`` = ``_s_group_candidates`` less the cuttings passed over.
+
+    Those are the cuttings that separate a forward forced pair, except the
+    two-block ones a model above may dissolve (``_cutting_may_open``'s
+    ``later``): same keys, same order, without listing the others (a 25-child
+    root s-group has 67 million cuttings and 434,900 that separate no pair).
+    """
+    from templan.active import _allowed_candidates, _ForcedPairs, _s_group_candidates
+
+    rng = random.Random(40 + seed)
+    for _ in range(120):
+        k = rng.randint(2, 10)
+        before = [sum(1 << j for j in range(i) if rng.random() < 0.15) for i in range(k)]
+        pairs = _ForcedPairs.__new__(_ForcedPairs)
+        pairs.before, pairs.forward, pairs.bad, pairs._allowed = before, True, {}, None
+        inner = [rng.random() < 0.4 for _ in range(k)]
+        whole = rng.random() < 0.5
+
+        def later(
+            a: int,
+            b: int,
+            cuts: tuple[int, ...],
+            k: int = k,
+            inner: list[bool] = inner,
+            whole: bool = whole,
+        ) -> bool:
+            if len(cuts) != 1:
+                return False
+            if a == 0 and b == k - 1 and whole:
+                return True
+            return (cuts[0] == 1 and inner[a]) or (b - a == cuts[0] and inner[b])
+
+        want = [
+            (key, c)
+            for key, c in _s_group_candidates(0, k)
+            if not pairs.separates(*c[2:]) or later(*c[2:])
+        ]
+        assert list(_allowed_candidates(k, pairs, inner, whole)) == want
+
+
+def test_with_a_domain_the_allowed_streams_ask_the_same_questions() -> None:
+    """Sessions with the allowed cuttings' streams ask what the full streams asked."""
+    from templan.active import _Stream
+
+    def plain(self: TeachingSession, v: int) -> _Stream:
+        return _Stream(self._tree.kind[v], len(self._tree.children[v]))  # type: ignore[arg-type]
+
+    runs = []
+    for new_stream in (plain, TeachingSession._new_stream):
+        original = TeachingSession._new_stream
+        TeachingSession._new_stream = new_stream  # type: ignore[method-assign]
+        try:
+            session, _ = _random_domain_session(20, 2)
+        finally:
+            TeachingSession._new_stream = original  # type: ignore[method-assign]
+        runs.append(([(q.plan, ok) for q, ok in session.history], session.demos, session.model))
+    assert runs[0] == runs[1] and len(runs[0][0]) > 50
