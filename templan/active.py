@@ -798,7 +798,7 @@ class _Stream:
 
 def _class_extra(j: int, t: int) -> float:
     """The class cost of :func:`_cuttings` (j blocks of several children, t children in
-    them), computed as it does, so that equal keys stay equal."""
+    them), computed as it pushes it, so that equal keys stay equal."""
     if j == 0:
         return 0.0
     if t == 2 * j:
@@ -806,52 +806,77 @@ def _class_extra(j: int, t: int) -> float:
     return _DELTA_A * j + _DELTA_B * t
 
 
-def _allowed_run_cuttings(
-    a: int, L: int, free: list[int], base: float
-) -> Iterator[tuple[tuple[Any, ...], tuple[int, ...]]]:
-    """The cuttings of one run whose cuts all lie at `free` offsets, by key.
+def _free_arrangements(sizes: Sequence[int], bad: int) -> Iterator[tuple[int, ...]]:
+    """Every distinct order of the multiset `sizes`, lexicographic, whose block
+    boundaries (its sums before the end) avoid the offsets set in `bad`.
 
-    A cutting is a path 0 -> cut -> ... -> L through the free offsets
-    (not the one step 0 -> L); its key adds ``-log p(size)`` over its
-    blocks, so a best-first search whose estimate is the exact cheapest
-    rest of the path (O(|free|^2) once) lists them cheapest first, lazily.
-    Cuttings of equal key come in the order of :func:`_cuttings` (class,
-    partition, arrangement).  Yields ``(order, cuts)``, `order` the tuple
-    the stream of the group sorts by.
+    :func:`_arrangements` with the orders that cut at a `bad` offset left
+    out: a depth-first search on an explicit stack extends an order only at
+    an allowed boundary, so such an order is never completed.
     """
-    nodes = [0, *free, L]
-    cost = [0.0] + [-math.log(_p_block(size)) for size in range(1, L + 1)]
-    h = {L: 0.0}
-    for i in range(len(nodes) - 2, -1, -1):
-        u = nodes[i]
-        h[u] = min(cost[w - u] + h[w] for w in nodes[i + 1 :] if not (u == 0 and w == L))
-    after = {u: nodes[i + 1 :] for i, u in enumerate(nodes)}
-    heap: list[tuple[float, int, tuple[int, ...]]] = [(h[0], 0, ())]
-    group: list[tuple[tuple[Any, ...], tuple[int, ...]]] = []
-    level = None
-    while heap:
-        f, u, cuts = heapq.heappop(heap)
-        if u == L:
-            rounded = round(f, 9)
-            if rounded != level and group:
-                group.sort()
-                yield from group
-                group = []
-            level = rounded
-            edges = (0, *cuts[:-1], L)
-            sizes = tuple(y - x for x, y in zip(edges, edges[1:]))
-            multi = sorted((x for x in sizes if x > 1), reverse=True)
-            j, t = len(multi), sum(multi)
-            key = base + _class_extra(j, t)
-            group.append(((key, L, j, t, tuple(-x for x in multi), sizes, a), cuts[:-1]))
+    vals = sorted(set(sizes))
+    counts = [list(sizes).count(v) for v in vals]
+    total, m = sum(sizes), len(sizes)
+    out: list[int] = []
+    at = 0
+    nxt = [0]  # per depth: the next value to try
+    while nxt:
+        if len(out) == m:
+            yield tuple(vals[i] for i in out)
+            nxt.pop()
+            i = out.pop()
+            counts[i] += 1
+            at -= vals[i]
             continue
-        g = f - h[u]
-        for w in after[u]:
-            if u == 0 and w == L:
-                continue
-            heapq.heappush(heap, (g + cost[w - u] + h[w], w, (*cuts, w)))
-    group.sort()
-    yield from group
+        i = nxt[-1]
+        while i < len(vals) and (
+            not counts[i] or (at + vals[i] != total and bad >> (at + vals[i]) & 1)
+        ):
+            i += 1
+        if i == len(vals):
+            nxt.pop()
+            if out:
+                j = out.pop()
+                counts[j] += 1
+                at -= vals[j]
+            continue
+        nxt[-1] = i + 1
+        out.append(i)
+        counts[i] -= 1
+        at += vals[i]
+        nxt.append(0)
+
+
+def _allowed_run_cuttings(
+    a: int, L: int, bad: int, base: float
+) -> Iterator[tuple[tuple[Any, ...], tuple[int, ...]]]:
+    """The cuttings of one run that cut at no offset set in `bad`, by key.
+
+    :func:`_cuttings` with those left out: the same classes of cuttings in
+    the same order (so the same keys), the same partitions, and only the
+    arrangements whose boundaries avoid `bad` (:func:`_free_arrangements`).
+    O(L) memory.  Yields ``(order, cuts)``, `order` the tuple the group's
+    stream sorts by: key, run length, class, partition, block sizes, start.
+    """
+    heap: list[tuple[float, int, int]] = [(0.0, 0, 0)]
+    while heap:
+        extra, j, t = heapq.heappop(heap)
+        if t == 2 * j and 2 * (j + 1) <= L:
+            heapq.heappush(heap, (_DELTA_A * (j + 1) + _DELTA_B * 2 * (j + 1), j + 1, 2 * (j + 1)))
+        if j >= 1 and t + 1 <= L:
+            heapq.heappush(heap, (_DELTA_A * j + _DELTA_B * (t + 1), j, t + 1))
+        if j + L - t < 2:
+            continue  # a single block is no cutting
+        key = base + extra
+        for multi in _partitions(t, j):
+            part = tuple(-x for x in multi)
+            for order in _free_arrangements(multi + [1] * (L - t), bad):
+                cuts = []
+                at = 0
+                for size in order[:-1]:
+                    at += size
+                    cuts.append(at)
+                yield (key, L, j, t, part, order, a), tuple(cuts)
 
 
 def _allowed_candidates(
@@ -864,7 +889,8 @@ def _allowed_candidates(
     offsets where no forced pair of it is separated (:meth:`_ForcedPairs._grown`),
     and :func:`_allowed_run_cuttings` lists its cuttings at those, cheapest
     first.  The runs of a length are opened when the cheapest cutting of
-    that length comes up.  O(run + free offsets) per cutting.
+    that length comes up.  About O(run) per cutting listed, O(k^2) memory
+    once every run is open.
 
     The two-block cuttings that separate a pair but that a model above may
     dissolve (:func:`_cutting_may_open`, ``later``) are listed too, in
@@ -886,11 +912,10 @@ def _allowed_candidates(
             run = _run_key(L, k)
             for a in range(k - L + 1):
                 bad = next(itertools.islice(pairs._grown(a), L - 2, None))
-                free = [o for o in range(1, L) if not bad >> o & 1]
                 two = [o for o in range(1, L) if bad >> o & 1]
                 if not (whole and k == L):
-                    first, last = inner[a], inner[a + L - 1]
-                    two = [o for o in two if (o == 1 and first) or (o == L - 1 and last)]
+                    lead, tail = inner[a], inner[a + L - 1]
+                    two = [o for o in two if (o == 1 and lead) or (o == L - 1 and tail)]
                 for o in two:
                     sizes = (o, L - o)
                     multi = sorted((x for x in sizes if x > 1), reverse=True)
@@ -898,9 +923,9 @@ def _allowed_candidates(
                     key = run + (L * _C1 + log_z[L] + _class_extra(j, t))
                     order2 = (key, L, j, t, tuple(-x for x in multi), sizes, a)
                     heapq.heappush(heap, (order2, next(tick), (iter(()), (o,))))
-                if not free:
-                    continue
-                stream = _rebased(_allowed_run_cuttings(a, L, free, L * _C1 + log_z[L]), run)
+                if bad == ((1 << L) - 2):
+                    continue  # every offset separates a pair
+                stream = _rebased(_allowed_run_cuttings(a, L, bad, L * _C1 + log_z[L]), run)
                 first = next(stream, None)
                 if first is not None:
                     heapq.heappush(heap, (first[0], next(tick), (stream, first[1])))
