@@ -29,6 +29,7 @@ or a hard link to an input is caught as well as the same name.
 
 from __future__ import annotations
 
+import errno
 import os
 import secrets
 import signal
@@ -133,6 +134,8 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     new 0o600 True ['link.json', 'model.json']
     """
     shown = os.fspath(path)
+    if not shown:  # realpath('') is the current folder: "Is a directory", naming nothing
+        raise FileNotFoundError(errno.ENOENT, "cannot write it: the file name is empty", "''")
     try:
         target = os.path.realpath(shown)  # follow symbolic links to the file itself
         try:

@@ -312,6 +312,31 @@ class InputFile(click.ParamType):
         raise UserError(message)
 
 
+class OutputFile(click.ParamType):
+    """A file to write: a path, or ``-`` for stdout where `allow_dash`.
+
+    An empty name or a directory is bad input, refused before any work is
+    done with the one-line ``templan: error:`` message (click's own check
+    printed three lines of usage, and ``-o ''`` said only "Is a directory").
+    """
+
+    name = "file"
+
+    def __init__(self, *, allow_dash: bool = False):
+        self.allow_dash = allow_dash
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> str:
+        spec = os.fspath(value)
+        option = param.opts[-1] if param is not None and param.opts else "the output"
+        if spec == "-" and self.allow_dash:
+            return spec
+        if not spec:
+            raise UserError(f"{option} '': the file name is empty")
+        if os.path.isdir(spec):
+            raise UserError(f"{spec}: is a directory, not a file (give {option} a file name)")
+        return spec
+
+
 def json_option(f: Callable[..., Any]) -> Callable[..., Any]:
     """The ``--json`` flag (parameter ``as_json``)."""
     return click.option(
@@ -600,7 +625,7 @@ def _check_options(label: str, kind: str, **given: Any) -> None:
 @click.option(
     "-o",
     "--output",
-    type=click.Path(dir_okay=False, allow_dash=True),
+    type=OutputFile(allow_dash=True),
     help="Also write the model as JSON to this file (- for stdout instead of the text).",
 )
 @click.option(
@@ -672,8 +697,7 @@ def learn(
       templan learn --engine dask --scheduler threads logs/*.csv
       templan learn demos.txt --floating auto --outliers 1
     """
-    if demos.count("-") > 1:
-        raise click.UsageError("standard input (-) can be read only once")
+    _stdin_once(demos)
     if output is not None:
         from ._io import refuse_inputs
 
@@ -993,6 +1017,13 @@ def _check_stdin_use(words: tuple[str, ...], model_spec: str) -> None:
             raise click.UsageError("MODEL and the plans cannot both come from stdin (-)")
 
 
+def _stdin_once(specs: Iterable[str]) -> None:
+    """Refuse ``-`` given twice: standard input can be read only once (the second
+    read would find it empty and say so, blaming the input)."""
+    if list(specs).count("-") > 1:
+        raise click.UsageError("standard input (-) can be read only once")
+
+
 def _check_plans(
     ctx: click.Context,
     judge: Callable[[list[str]], Any],
@@ -1046,7 +1077,7 @@ def _check_plans(
 @click.option(
     "--report",
     "report_path",
-    type=click.Path(dir_okay=False, allow_dash=True),
+    type=OutputFile(allow_dash=True),
     help="Check log files and write the report as JSON to this file (- for stdout).",
 )
 @click.option(
@@ -1143,13 +1174,11 @@ def _check_log_files(
 
     if "-" in files:
         raise click.UsageError("log checking reads files, not standard input (-)")
+    files = [InputFile(allow_dash=False).convert(path, None, None) for path in files]
     if report_path is not None:
         from ._io import refuse_inputs
 
         refuse_inputs(report_path, [model, *files], "--report")  # before the long check
-    for path in files:
-        if not os.path.exists(path):
-            raise UserError(f"{path}: no such file")
     source = open_model(model)
     target = source.domain if source.domain is not None else source.model
     try:
@@ -1338,7 +1367,7 @@ def sample(model: str, number: int, seed: int | None, compact: bool, as_json: bo
 @click.option(
     "-o",
     "--save",
-    type=click.Path(dir_okay=False),
+    type=OutputFile(),
     help="With --interactive: save the model after every change (JSON if FILE ends in .json, "
     "else notation).",
 )
@@ -1378,7 +1407,7 @@ def teach(
     Examples:
       templan teach model.json
       templan teach '{[a b c] <d e f g> {h <j k> l}}' > demos.txt
-      templan teach domains/tea/domain.yaml
+      templan teach tea
       templan teach --interactive demos.txt -o model.json
       printf 'y\\nn\\nq\\n' | templan teach --interactive demos.txt
     """
@@ -1386,9 +1415,15 @@ def teach(
         from ._io import refuse_inputs
         from .active import interactive
 
-        refuse_inputs(save, [model], "-o")
+        if model == "-":
+            raise click.UsageError(
+                "with --interactive the answers come from standard input, so the demos "
+                "cannot: give the demo file by name"
+            )
+        path = InputFile(allow_dash=False, kind="demos").convert(model, None, None)
+        refuse_inputs(save, [path], "-o")
         result = interactive(
-            model,
+            path,
             input=_stream("stdin"),
             output=_stream("stderr"),
             save=save,
@@ -1435,6 +1470,7 @@ def teach(
 @click.option(
     "-o",
     "--output",
+    type=OutputFile(),
     metavar="FILE",
     help="Write the drawing there (the suffix picks the format: .svg, .png, .pdf, .dot, .mmd, "
     ".txt).",
@@ -1608,6 +1644,7 @@ def diff(ctx: click.Context, before: str, after: str, compact: bool, as_json: bo
     """
     from .explain import diff as diff_models
 
+    _stdin_once([before, after])
     sources = [open_model(before, compact), open_model(after, compact)]
     domains = [s.label for s in sources if s.domain is not None]
     if domains:  # one note, however many of A and B are domains
@@ -1652,7 +1689,7 @@ def _change_json(change: Any, compact: bool) -> dict[str, Any]:
 @click.option(
     "--target",
     "target_file",
-    type=click.Path(exists=True, dir_okay=False),
+    type=InputFile(allow_dash=False, kind="demos"),
     metavar="FILE",
     help="Demonstrations, one a line, whose model is the target (default: TESTER).",
 )
@@ -1677,6 +1714,7 @@ def _change_json(change: Any, compact: bool) -> dict[str, Any]:
 )
 @click.option(
     "--plot",
+    type=OutputFile(),
     metavar="FILE",
     help='Also save a histogram picture (.png, .svg or .pdf; needs pip install "templan[viz]").',
 )
@@ -1746,7 +1784,7 @@ def experiment(
     "--save",
     "save",
     metavar="FILE",
-    type=click.Path(dir_okay=False),
+    type=OutputFile(),
     help="Session file: read back on start, rewritten after every change "
     "[default: SOURCE's name with .studio.json, next to it].",
 )
@@ -1981,10 +2019,11 @@ def domain_count(
 
     \b
     Examples:
-      templan domain count domains/tea/domain.yaml
-      templan domain count domains/*/domain.yaml
-      templan domain count --max-seconds 5 domains/robot_kitting/domain.yaml
+      templan domain count tea
+      templan domain count tea pcr_setup robot_kitting
+      templan domain count --max-seconds 5 robot_kitting
     """
+    _stdin_once(domain_files)
     results = []
     for path in domain_files:
         dom = _load_domain(path)
@@ -2029,8 +2068,8 @@ def domain_sample(
 
     \b
     Examples:
-      templan domain sample domains/tea/domain.yaml
-      templan domain sample domains/tea/domain.yaml -n 5 --seed 42
+      templan domain sample tea
+      templan domain sample tea -n 5 --seed 42
     """
     import random
 
@@ -2069,8 +2108,8 @@ def domain_best(
 
     \b
     Examples:
-      templan domain best domains/warehouse_picking/domain.yaml
-      templan domain best domains/warehouse_picking/domain.yaml -k 5 --json
+      templan domain best warehouse_picking
+      templan domain best warehouse_picking -k 5 --json
     """
     dom = _load_domain(domain_file)
     found = dom.best_plans(number, **_budget(max_states, max_seconds))
@@ -2155,6 +2194,7 @@ def domain_lint(ctx: click.Context, domain_files: tuple[str, ...], as_json: bool
     """
     from .errors import DomainError
 
+    _stdin_once(domain_files)
     entries: list[dict[str, Any]] = []
     unreadable = False
     for path in domain_files:

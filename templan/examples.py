@@ -209,11 +209,20 @@ def hint(spec: str, kind: str | None = None) -> str:
     "did you mean the shipped example 'tea'?"
     >>> hint("my_domain.yaml")
     ''
+
+    A path from a checkout (``domains/tea/domain.yaml``, as in the
+    repository's docs) names its example by its folder:
+
+    >>> hint("domains/tea/domain.yaml")
+    "did you mean the shipped example 'tea'?"
     """
     from .errors import close_matches
 
-    base = os.path.basename(spec.rstrip("/\\"))
+    parts = [p for p in spec.replace("\\", "/").split("/") if p]
+    base = parts[-1] if parts else ""
     stem = base.split(".", 1)[0]
+    if stem == "domain" and len(parts) > 1:  # DIR/domain.yaml: the folder names it
+        stem = parts[-2]
     names = [e.name for e in list_examples() if kind is None or e.kind == kind]
     close = close_matches(stem, names, n=1) if stem and stem != "domain" else []
     if not close:

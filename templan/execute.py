@@ -343,9 +343,9 @@ class Executor:
 
 
 def _prefix_of(prefix: Iterable[str]) -> Iterable[str]:
-    """`prefix`, refusing a bare string (``"get_cup"`` would be the actions g, e, t, ...)."""
-    if isinstance(prefix, (str, bytes)):
-        from .learn import check_sequence
+    """`prefix`, refusing a bare string (``"get_cup"`` would be the actions g, e, t, ...)
+    and what is not a sequence at all (``5``: a DemoError, not "'int' object is not
+    iterable")."""
+    from .learn import check_sequence
 
-        check_sequence(prefix, None, "prefix")
-    return prefix
+    return check_sequence(prefix, None, "prefix")  # type: ignore[return-value]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import random
 import re
 import shutil
@@ -1014,12 +1015,22 @@ def test_png_and_pdf(tmp_path: Path) -> None:
     assert (tmp_path / "tea.png").read_bytes()[:8] == PNG_MAGIC
     draw(shipped("robot_kitting"), tmp_path / "kitting.pdf", width=600)
     assert (tmp_path / "kitting.pdf").read_bytes()[:5] == b"%PDF-"
-    with pytest.raises(ValueError, match="scale must be positive"):
+    with pytest.raises(ValueError, match="scale must be a positive finite number"):
         to_png(model, scale=0)
     wide = parse(chain_text(2000))
     with pytest.raises(ValueError, match="more than a PNG can be made"):
         draw(wide, tmp_path / "wide.png", width=None)
     assert not (tmp_path / "wide.png").exists()
+
+
+@pytest.mark.parametrize("scale", [math.inf, math.nan, -1.0, 1e308, 1e-300])
+def test_png_scale_out_of_range_is_a_value_error(scale: float, tmp_path: Path) -> None:
+    """An infinite, huge or tiny --scale is bad input, not an OverflowError (found by k21aud)."""
+    with pytest.raises(ValueError, match=r"scale|pixel"):
+        draw(series1(), tmp_path / "m.png", scale=scale)
+    assert not (tmp_path / "m.png").exists()
+    with pytest.raises(TypeError, match="scale must be a number"):
+        templan.draw.to_png(series1(), scale="2")  # type: ignore[arg-type]
 
 
 def test_png_without_the_render_extra(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -9,6 +9,7 @@ a PNG or PDF is asked for.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from .svg import to_svg
@@ -43,6 +44,11 @@ def _size(svg: str) -> tuple[float, float]:
     return width, height
 
 
+def _pixels(size: float) -> str:
+    """A picture's side in pixels, for a message: ``1200``, or ``1.2e+308`` when huge."""
+    return str(round(size)) if size < 1e15 else f"{size:.3g}"
+
+
 def to_png(model_or_domain: object, *, scale: float = 2.0, **options: Any) -> bytes:
     """The SVG picture of a model (or domain) as PNG bytes.
 
@@ -67,24 +73,31 @@ def to_png(model_or_domain: object, *, scale: float = 2.0, **options: Any) -> by
     ImportError
         If CairoSVG (the ``render`` extra) or the Cairo library is missing.
     ValueError
-        If `scale` is not positive, or the image would be larger than
-        Cairo can make (32,767 pixels a side): draw SVG instead, or give a
-        smaller `scale` or `width`.
+        If `scale` is not a positive finite number, or the image would be
+        smaller than a pixel or larger than Cairo can make (32,767 pixels
+        a side): draw SVG instead, or give a smaller `scale` or `width`.
 
     Notes
     -----
     O(n) to build the SVG, then Cairo's rendering time, about proportional
     to the image's area.
     """
-    if not scale > 0:
-        raise ValueError(f"scale must be positive, not {scale!r}")
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)):
+        raise TypeError(f"scale must be a number, not {type(scale).__name__}")
+    if not 0 < scale < math.inf:
+        raise ValueError(f"scale must be a positive finite number, not {scale!r}")
     svg = to_svg(model_or_domain, **options)
     width, height = _size(svg)
+    if min(width, height) * scale < 1:
+        raise ValueError(
+            f"the picture would be {width * scale:.3g} x {height * scale:.3g} pixels, less "
+            "than a pixel: pass a larger scale"
+        )
     if max(width, height) * scale > _CAIRO_LIMIT:
         raise ValueError(
-            f"the picture is {round(width * scale)} x {round(height * scale)} pixels, more "
-            f"than a PNG can be made here ({_CAIRO_LIMIT} a side): write SVG, or pass a "
-            "smaller scale or width"
+            f"the picture would be {_pixels(width * scale)} x {_pixels(height * scale)} "
+            f"pixels, more than a PNG can be made here ({_CAIRO_LIMIT} a side): write SVG, "
+            "or pass a smaller scale or width"
         )
     data: bytes = _cairosvg().svg2png(bytestring=svg.encode("utf-8"), scale=scale)
     return data

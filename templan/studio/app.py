@@ -46,7 +46,7 @@ try:
     from starlette.applications import Starlette
     from starlette.exceptions import HTTPException
     from starlette.middleware import Middleware
-    from starlette.requests import Request
+    from starlette.requests import ClientDisconnect, Request
     from starlette.responses import FileResponse, JSONResponse, Response
     from starlette.routing import Mount, Route
     from starlette.staticfiles import StaticFiles
@@ -148,11 +148,17 @@ async def _read_json(
         raise ApiError(413, f"request body too large: at most {limit} bytes")
     chunks: list[bytes] = []
     size = 0
-    async for chunk in request.stream():
-        size += len(chunk)
-        if size > limit:
-            raise ApiError(413, f"request body too large: at most {limit} bytes")
-        chunks.append(chunk)
+    try:
+        async for chunk in request.stream():
+            size += len(chunk)
+            if size > limit:
+                raise ApiError(413, f"request body too large: at most {limit} bytes")
+            chunks.append(chunk)
+    except ClientDisconnect:
+        # The page went away before sending its whole body (a closed tab, a
+        # dropped connection): nothing was changed and nobody reads the
+        # answer, so this is not an error for the server's terminal.
+        raise ApiError(400, "the client disconnected before sending the whole body") from None
     try:
         body = json.loads(b"".join(chunks).decode("utf-8"))
     except (UnicodeDecodeError, ValueError) as err:

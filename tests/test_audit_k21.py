@@ -1,0 +1,215 @@
+"""Regression tests for what the k21aud audit found (hostile input, a newcomer's first hour).
+
+Each test failed before its fix; see CHANGELOG.md (found by the k21aud audit).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from test_cli import run
+
+
+def test_draw_scale_inf_is_one_line(tmp_path: Path) -> None:
+    result = run("draw", "<a b>", "--scale", "inf", "-o", str(tmp_path / "m.png"))
+    assert result.exit_code == 2
+    assert "templan: error: scale must be a positive finite number, not inf" in result.stderr
+    assert not (tmp_path / "m.png").exists()
+
+
+def test_studio_client_that_disconnects_mid_body_is_no_server_error() -> None:
+    """A page that goes away while sending a body (a closed tab) gets a quiet 400:
+    starlette's ClientDisconnect escaped the app and printed a traceback in the
+    studio's terminal for every such request."""
+    import asyncio
+
+    from templan.studio import create_app
+
+    app = create_app(actions=["a", "b"])
+    messages = iter(
+        [
+            {"type": "http.request", "body": b'{"demo": [', "more_body": True},
+            {"type": "http.disconnect"},
+        ]
+    )
+    sent: list[dict[str, object]] = []
+
+    async def receive() -> dict[str, object]:
+        return next(messages)
+
+    async def send(message: dict[str, object]) -> None:
+        sent.append(message)
+
+    scope = {
+        "type": "http",
+        "asgi": {"version": "3.0"},
+        "http_version": "1.1",
+        "method": "POST",
+        "scheme": "http",
+        "path": "/api/demos",
+        "raw_path": b"/api/demos",
+        "query_string": b"",
+        "root_path": "",
+        "headers": [(b"host", b"127.0.0.1"), (b"content-type", b"application/json")],
+        "client": ("127.0.0.1", 5000),
+        "server": ("127.0.0.1", 8765),
+    }
+    asyncio.run(app(scope, receive, send))  # raised ClientDisconnect before the fix
+    start = next(m for m in sent if m["type"] == "http.response.start")
+    assert start["status"] == 400
+
+
+def test_ctrl_c_while_the_command_line_loads_is_quiet(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Ctrl+C in the first half second (the imports) printed a traceback of the
+    imports; the entry point now loads the command line inside its own try."""
+    import importlib.abc
+    import sys
+
+    from templan.__main__ import run
+
+    class Interrupted(importlib.abc.MetaPathFinder):
+        def find_spec(self, name: str, path: object, target: object = None) -> None:
+            if name == "templan.cli":
+                raise KeyboardInterrupt
+            return None
+
+    monkeypatch.delitem(sys.modules, "templan.cli", raising=False)
+    monkeypatch.setattr(sys, "meta_path", [Interrupted(), *sys.meta_path])
+    assert run() == 130
+    assert capsys.readouterr().err == "templan: interrupted\n"
+
+
+def test_console_script_is_the_quiet_entry_point() -> None:
+    root = Path(__file__).resolve().parent.parent
+    text = (root / "pyproject.toml").read_text()
+    scripts = text.split("[project.scripts]", 1)[1].split("\n[", 1)[0]
+    assert 'templan = "templan.__main__:run"' in scripts
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("diff", "-", "-"),
+        ("domain", "count", "-", "-"),
+        ("domain", "lint", "-", "-"),
+    ],
+)
+def test_stdin_given_twice_is_a_usage_error(args: tuple[str, ...]) -> None:
+    """The second read of stdin found it empty and blamed the input
+    ('<stdin>: the file is empty', 'empty domain file')."""
+    result = run(*args, input="actions: {a: {}}\n" if "domain" in args else "<a b>\n")
+    assert result.exit_code == 2
+    assert "standard input (-) can be read only once" in result.stderr
+    assert "empty" not in result.stderr
+
+
+def test_teach_interactive_refuses_demos_on_stdin() -> None:
+    """The answers come from stdin: with the demos there too, the session
+    silently stopped after 0 answers (exit 0)."""
+    result = run("teach", "--interactive", "-", input="a b c\nb a c\n")
+    assert result.exit_code == 2
+    assert "answers come from standard input" in result.stderr
+
+
+def test_teach_interactive_takes_a_shipped_example_by_name(tmp_path: Path) -> None:
+    """'templan teach --interactive series1' said 'series1: No such file or directory'."""
+    result = run("teach", "--interactive", "series1", "-o", str(tmp_path / "m.json"), input="q\n")
+    assert result.exit_code == 0, result.stderr
+    assert result.stdout.strip() == "{<[a b c d] e f g> {h i j <k l>}}"
+    missing = run("teach", "--interactive", "seris1", input="q\n")
+    assert missing.exit_code == 2
+    assert missing.stderr == (
+        "templan: error: seris1: no such file (did you mean the shipped example 'series1'?)\n"
+    )
+
+
+def test_experiment_target_takes_a_shipped_example_by_name() -> None:
+    """'--target series1' was click's three-line 'File does not exist' usage error."""
+    result = run("experiment", "--target", "series1", "--runs", "2", "--json")
+    assert result.exit_code == 0, result.stderr
+    missing = run("experiment", "--target", "nosuch.txt", "--runs", "2")
+    assert missing.exit_code == 2
+    assert missing.stderr == "templan: error: nosuch.txt: no such file\n"
+
+
+def test_check_log_files_take_a_shipped_example_by_name() -> None:
+    result = run("check", "{<[a b c d] e f g> {h i j <k l>}}", "--report", "-", "series1")
+    assert result.exit_code == 0, result.stderr
+    assert '"traces": 3' in result.stdout
+
+
+def test_missing_checkout_path_hints_at_the_shipped_example() -> None:
+    """Paths from a checkout (domains/tea/domain.yaml, as in the docs) got no hint
+    after pip install: the stem 'domain' names no example, its folder does."""
+    for args in (("domain", "count"), ("teach",), ("show",)):
+        result = run(*args, "nowhere/domains/tea/domain.yaml")
+        assert result.exit_code == 2
+        assert "did you mean the shipped example 'tea'?" in result.stderr, args
+
+
+def test_help_examples_do_not_need_a_checkout() -> None:
+    """Every --help example runs from any folder after pip install: none names a
+    file of the repository (domains/..., tests/data/...)."""
+    import click
+
+    from templan.cli import cli
+
+    stack: list[click.Command] = [cli]
+    while stack:
+        command = stack.pop()
+        assert "domains/" not in (command.help or ""), command.name
+        assert "tests/data" not in (command.help or ""), command.name
+        if isinstance(command, click.Group):
+            stack.extend(command.commands.values())
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("learn", "{data}/ok.txt", "-o", "{out}"),
+        ("draw", "<a b>", "-o", "{out}"),
+        ("check", "<a b>", "--report", "{out}", "{data}/ok.txt"),
+        ("teach", "--interactive", "{data}/ok.txt", "-o", "{out}"),
+        ("experiment", "--runs", "2", "--plot", "{out}"),
+    ],
+)
+@pytest.mark.parametrize("out", ["", "folder"])
+def test_output_to_an_empty_name_or_a_folder_is_one_line(
+    args: tuple[str, ...], out: str, tmp_path: Path
+) -> None:
+    """-o DIR was click's three-line usage error; -o '' said only 'cannot write it:
+    Is a directory', naming no file."""
+    (tmp_path / "ok.txt").write_text("a b\nb a\n")
+    (tmp_path / "folder").mkdir()
+    target = str(tmp_path / out) if out else ""
+    argv = [a.format(data=tmp_path, out=target) for a in args]
+    result = run(*argv, input="q\n")
+    assert result.exit_code == 2
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("templan: error: "), result.stderr
+    assert ("the file name is empty" if not out else "is a directory, not a file") in lines[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["folder", "ok.txt"]
+
+
+def test_write_to_an_empty_path_names_it() -> None:
+    from templan._io import write_text
+
+    with pytest.raises(FileNotFoundError, match="the file name is empty") as err:
+        write_text("", "x")
+    assert err.value.filename == "''"
+
+
+@pytest.mark.parametrize("prefix", [5, None, 2.5])
+def test_a_prefix_that_is_not_a_sequence_is_a_demo_error(prefix: object) -> None:
+    """Executor(m, 5) and Domain.planner(5) raised "'int' object is not iterable"."""
+    import templan
+    from templan import DemoError, Executor
+
+    with pytest.raises(DemoError, match="a prefix must be a sequence of action names"):
+        Executor(templan.parse("<a b>"), prefix)  # type: ignore[arg-type]
+    with pytest.raises(DemoError, match="a prefix must be a sequence of action names"):
+        templan.load_domain("tea").planner(prefix)  # type: ignore[arg-type]
+    assert templan.load_domain("tea").planner(iter(["get_cup"])).prefix == ("get_cup",)
