@@ -445,6 +445,15 @@ def open_model(spec: str, compact: bool = False, *, tem_only: bool = False) -> M
     from .readers import read_model
 
     source = read_model(spec, compact=compact)
+    if compact:
+        long = next((a for a in source.model.actions if len(a) != 1), None)
+        if long is not None:  # its plans would print as one run of letters, unreadable
+            from .errors import short_repr
+
+            raise UserError(
+                f"{source.label}: --compact needs one-character action names, and the model "
+                f"has {short_repr(long)}: drop --compact"
+            )
     if tem_only and source.domain is not None:
         note(
             f"{source.label} is a domain: using its task model only "
@@ -828,7 +837,8 @@ def _learn_streaming(
 
     sizes = [_file_size(path, kind) for path, kind in inputs]
     total = None if None in sizes else sum(s or 0 for s in sizes)
-    current: list[Any] = [None, None, -1]  # label, record, index of the demo being learned
+    # label, record, index of the demo being learned, format of its file
+    current: list[Any] = [None, None, -1, None]
 
     with Progress("learning", total) as bar:
         progress = bar.update if bar.enabled and total is not None else None
@@ -836,6 +846,7 @@ def _learn_streaming(
         def every_demo() -> Iterator[list[str]]:
             for path, kind in inputs:
                 current[0] = "<stdin>" if path == "-" else path
+                current[3] = kind
                 for record in _iter_input(path, kind, progress, options):
                     current[1] = record
                     current[2] += 1
@@ -846,11 +857,32 @@ def _learn_streaming(
         try:
             return learn_model(every_demo())
         except DemoError as err:
-            label, record, index = current
+            label, record, index, kind = current
             if err.demo is None or record is None or err.demo != index:
                 raise
             local = _with_hint(err, 0, sanitize)
+            if kind == "text" and _looks_like_a_model(record.demo):
+                local = DemoError(
+                    "this looks like a model (JSON or bracket notation), not demonstrations: "
+                    f"`templan learn` reads demos, one a line; `templan show {label}` "
+                    "(and count, check, next, ...) reads a model",
+                    demo=0,
+                )
             raise DemoError(record.source(label).describe(local)) from None
+
+
+def _looks_like_a_model(demo: Sequence[str]) -> bool:
+    """Whether a text file's first demo is rather the start of a model: a JSON model
+    file (``{"format": ...``) or bracket notation (``<a {b c}>``) given to ``learn``."""
+    return (
+        bool(demo)
+        and demo[0][:1] in ("<", "{", "[")
+        and (
+            demo[0].startswith('{"')
+            or any(c in "<>{}[]" for c in "".join(demo[1:]))
+            or len(demo) == 1
+        )
+    )
 
 
 def _learn_robust(

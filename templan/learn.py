@@ -34,8 +34,6 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["learn"]
 
 _BAD_CHAR = re.compile(r"[\s<>{}\[\],]")
-#: Checked on the names joined by spaces: a '#' that starts a name, or a lone surrogate.
-_HASH_START = re.compile("(?:^|(?<= ))#|[\ud800-\udfff]")
 _SURROGATE = re.compile("[\ud800-\udfff]")
 _BARE_STRING_HINT = (
     "use .split() for names separated by spaces, or list() for one character per action"
@@ -85,7 +83,9 @@ def validate_names(demo: Sequence[object], number: int | None) -> tuple[str, ...
     if (
         "" in names
         or _BAD_CHAR.search(joined)
-        or _HASH_START.search(joined)
+        or joined[0] == "#"  # a '#' that starts a name (the names are joined by spaces)
+        or " #" in joined
+        or _SURROGATE.search(joined)
         or INVISIBLE.search(joined)
     ):
         for p, a in enumerate(names):

@@ -331,9 +331,8 @@ class _Names:
 
 
 # -- text ------------------------------------------------------------------------
-#: A comment starts with ``#`` at the start of a line or after whitespace; a
-#: ``#`` inside a name (``step#1``) is part of the name, as the API allows.
-_COMMENT = re.compile(r"(?:^|(?<=\s))#")
+# A comment starts with ``#`` at the start of a line or after whitespace; a
+# ``#`` inside a name (``step#1``) is part of the name, as the API allows.
 
 
 def strip_comment(line: str) -> str:
@@ -346,8 +345,12 @@ def strip_comment(line: str) -> str:
     >>> strip_comment("step#1 step#2")
     'step#1 step#2'
     """
-    match = _COMMENT.search(line)
-    return line if match is None else line[: match.start()]
+    # str.find, not a regular expression with a look-behind: that tried every
+    # position of the line (15 MB/s; a 20 MB line took over a second)
+    i = line.find("#")
+    while i > 0 and not line[i - 1].isspace():
+        i = line.find("#", i + 1)
+    return line if i < 0 else line[:i]
 
 
 def read_demo_lines(
@@ -1594,6 +1597,14 @@ def read_xes(
     )
 
 
+def _twice(label: str, line: int, key: str, first: str, second: str | None) -> None:
+    """Refuse an event that gives attribute `key` twice, rather than keep either."""
+    raise DemoError(
+        f"{label}:{line}: an event with two {shorten(key)!r} attributes "
+        f"({short_repr(first)} and {short_repr(second)}): which one is meant?"
+    )
+
+
 def iter_xes(
     path: str,
     *,
@@ -1682,8 +1693,12 @@ def iter_xes(
                     if in_event and tag in attribute_tags:
                         key = elem.get("key")
                         if key == activity:
+                            if event_action is not None:  # as a CSV header naming it twice
+                                _twice(label, number, activity, event_action, elem.get("value"))
                             event_action = elem.get("value")
                         if use_time and key == time_key:
+                            if event_time is not None:
+                                _twice(label, number, time_key, event_time, elem.get("value"))
                             event_time = elem.get("value")
                         if key == LIFECYCLE:
                             event_life = elem.get("value")

@@ -213,3 +213,120 @@ def test_a_prefix_that_is_not_a_sequence_is_a_demo_error(prefix: object) -> None
     with pytest.raises(DemoError, match="a prefix must be a sequence of action names"):
         templan.load_domain("tea").planner(prefix)  # type: ignore[arg-type]
     assert templan.load_domain("tea").planner(iter(["get_cup"])).prefix == ("get_cup",)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        '{"format": "templan.tem", "version": 1, "actions": ["a", "b"], "model": "<a b>"}\n',
+        '{\n  "format": "templan.tem"\n}\n',
+        "<a {b c}>\n",
+    ],
+)
+def test_learn_of_a_model_file_says_it_is_a_model(text: str, tmp_path: Path) -> None:
+    """'templan learn model.json' (a newcomer's slip for show) said
+    "bad action name '{\\"format\\":\\"templan.tem\\"'"."""
+    path = tmp_path / "model.json"
+    path.write_text(text)
+    result = run("learn", str(path))
+    assert result.exit_code == 2
+    assert result.stderr == (
+        f"templan: error: {path}:1: this looks like a model (JSON or bracket notation), not "
+        f"demonstrations: `templan learn` reads demos, one a line; `templan show {path}` "
+        "(and count, check, next, ...) reads a model\n"
+    )
+
+
+def test_learn_of_bad_names_still_suggests_sanitize(tmp_path: Path) -> None:
+    path = tmp_path / "demos.txt"
+    path.write_text("a [b\n")
+    result = run("learn", str(path))
+    assert "bad action name '[b'" in result.stderr and "--sanitize" in result.stderr
+
+
+def test_studio_from_python_takes_a_shipped_example_by_name() -> None:
+    """Studio("tea") (and serve("tea")) said "[Errno 2] No such file or directory:
+    'tea'" from deep in the text reader, while `templan studio tea` and
+    load_domain("tea") take the name."""
+    from templan.studio import Studio
+
+    studio = Studio("tea")
+    assert studio.name == "tea" and len(studio.state()["actions"]) == 12
+    assert Studio("series1").state()["source"]["kind"] == "demos"
+    with pytest.raises(FileNotFoundError, match=r"no such file \(did you mean the shipped example"):
+        Studio("seris1")
+
+
+@pytest.mark.parametrize("command", ["plans", "sample", "teach", "count", "show", "check"])
+def test_compact_with_long_action_names_is_refused(command: str, tmp_path: Path) -> None:
+    """`templan plans --compact MODEL` of a model with names such as '18' printed
+    every plan as one unreadable run of digits ('181617303119...')."""
+    path = tmp_path / "model.json"
+    assert run("learn", "--json", "-", input="a10 b20 c\nb20 a10 c\n").exit_code == 0
+    path.write_text(run("learn", "--json", "-", input="a10 b20 c\nb20 a10 c\n").stdout)
+    extra = ["a"] if command == "check" else []
+    result = run(command, "--compact", str(path), *extra)
+    assert result.exit_code == 2 and result.stdout == ""
+    assert result.stderr == (
+        f"templan: error: {path}: --compact needs one-character action names, and the model "
+        "has 'a10': drop --compact\n"
+    )
+
+
+def test_strip_comment_is_the_documented_rule() -> None:
+    """strip_comment() finds the comment with str.find (a look-behind regular
+    expression read a 20 MB line at 15 MB/s): the same answers as the rule
+    "# at the start of a line or after whitespace", on every short line of a
+    few characters."""
+    import itertools
+    import re
+
+    from templan.readers import strip_comment
+
+    rule = re.compile(r"(?:^|(?<=\s))#")
+    for n in range(7):
+        for chars in itertools.product("a# \t\u00a0\x1c", repeat=n):
+            line = "".join(chars)
+            match = rule.search(line)
+            assert strip_comment(line) == (line if match is None else line[: match.start()])
+
+
+@pytest.mark.parametrize(
+    ("demo", "ok"),
+    [
+        (["#a", "b"], False),
+        (["a", "#b"], False),
+        (["a#", "b"], True),
+        (["a", "b#c"], True),
+        (["a", "b\ud800"], False),
+    ],
+)
+def test_names_starting_with_hash_or_holding_surrogates(demo: list[str], ok: bool) -> None:
+    import templan
+
+    if ok:
+        assert templan.learn([demo]).actions == tuple(demo)
+    else:
+        with pytest.raises(templan.DemoError, match="bad action name"):
+            templan.learn([demo])
+
+
+@pytest.mark.parametrize("key", ["concept:name", "time:timestamp"])
+def test_xes_event_with_an_attribute_twice_is_refused(key: str, tmp_path: Path) -> None:
+    """An event with two concept:name (or time:timestamp) attributes silently
+    kept the last, where a CSV header naming a column twice is refused."""
+    from templan import DemoError
+    from templan.readers import read_xes
+
+    values = ("a", "c") if key == "concept:name" else ("2024-01-01", "2024-01-02")
+    extra = "" if key == "concept:name" else '<string key="concept:name" value="a"/>'
+    tag = "string" if key == "concept:name" else "date"
+    path = tmp_path / "log.xes"
+    path.write_text(
+        "<log><trace>\n<event>"
+        + extra
+        + "".join(f'<{tag} key="{key}" value="{v}"/>' for v in values)
+        + '</event>\n<event><string key="concept:name" value="b"/></event></trace></log>\n'
+    )
+    with pytest.raises(DemoError, match=f"log.xes:2: an event with two '{key}' attributes"):
+        read_xes(str(path))

@@ -20,6 +20,7 @@ and the plan checker answers each question within a budget too.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import threading
 import time
@@ -150,7 +151,8 @@ class Studio:
     source : str or path-like, optional
         A domain file (``.yaml`` or ``.yml``: its actions, preconditions and
         any demonstrations or model) or a demonstrations file (text, CSV or
-        XES, as :func:`templan.readers.read_demos` reads them).  Read once,
+        XES, as :func:`templan.readers.read_demos` reads them), or the name
+        of a shipped example (``"tea"``, ``"series1"``).  Read once,
         here; never written.  Without a source, name the actions with
         :meth:`set_actions` (or `actions`).
     actions : sequence of str, optional
@@ -282,7 +284,15 @@ class Studio:
 
     # -- loading ---------------------------------------------------------------
     def _load(self, source: str | os.PathLike[str]) -> None:
-        path = os.fspath(source)
+        from ..examples import hint, resolve
+
+        given = os.fspath(source)
+        path = resolve(given)  # a shipped example by name, as load_domain("tea")
+        if not os.path.exists(path):
+            suggestion = hint(given)
+            raise FileNotFoundError(
+                errno.ENOENT, "no such file" + (f" ({suggestion})" if suggestion else ""), given
+            )
         self._path = path
         self._name = Path(path).name.split(".")[0] or "task"
         if path.lower().endswith(DOMAIN_SUFFIXES):
