@@ -330,3 +330,57 @@ def test_xes_event_with_an_attribute_twice_is_refused(key: str, tmp_path: Path) 
     )
     with pytest.raises(DemoError, match=f"log.xes:2: an event with two '{key}' attributes"):
         read_xes(str(path))
+
+
+def test_studio_holds_ctrl_c_until_the_server_coroutine_runs() -> None:
+    """Ctrl+C just after the URL line came, 3 times in 10, while asyncio.run was
+    still setting up: "RuntimeWarning: coroutine 'Server.serve' was never
+    awaited" or "Task was destroyed but it is pending!" on stderr.  SIGINT is
+    now held back until the server's coroutine runs."""
+    import asyncio
+    import os
+    import signal
+    import time
+
+    from templan.studio import _run_until_interrupted
+
+    started: list[bool] = []
+
+    class Server:
+        async def serve(self, sockets: object = None) -> None:
+            started.append(True)
+            await asyncio.sleep(30)
+
+        def run(self, sockets: object = None) -> None:
+            os.kill(os.getpid(), signal.SIGINT)  # Ctrl+C before asyncio.run has set up
+            time.sleep(0.2)  # (a KeyboardInterrupt here, when it is not held back)
+            asyncio.run(self.serve(sockets=sockets))
+
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, set())
+    with pytest.raises(KeyboardInterrupt):
+        _run_until_interrupted(Server(), None)  # type: ignore[arg-type]
+    assert started == [True]
+    assert signal.pthread_sigmask(signal.SIG_BLOCK, set()) == before
+
+
+def test_studio_ctrl_c_right_after_start_is_quiet() -> None:
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
+    p = subprocess.Popen(
+        [sys.executable, "-m", "templan", "studio", "tea", "--port", "0", "--no-save"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+        text=True,
+    )
+    assert p.stdout is not None
+    assert "templan studio: http://127.0.0.1:" in p.stdout.readline()
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130
+    lines = [line for line in err.splitlines() if "is not saved" not in line]
+    assert lines == ["templan: interrupted"], err

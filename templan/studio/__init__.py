@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import ipaddress
 import os
+import signal
 import socket
 import sys
 import threading
@@ -395,10 +396,39 @@ def serve(
 
         webbrowser.open(url)
     try:
-        server.run(sockets=[sock])
+        _run_until_interrupted(server, sock)
     finally:
         sock.close()
         studio.close()
+
+
+def _run_until_interrupted(server: Any, sock: socket.socket) -> None:
+    """``server.run()``, with Ctrl+C held back until the event loop handles it.
+
+    Ctrl+C just after the URL is printed could come while ``asyncio.run`` was
+    still setting up: uvicorn's ``Server.serve()`` coroutine was dropped
+    unawaited, or its task destroyed while pending, and Python printed a
+    warning about it (3 times in 10 tries).  SIGINT is blocked from here until
+    the coroutine runs, by which time ``asyncio.run`` handles it (it cancels
+    the task and raises KeyboardInterrupt); a Ctrl+C in between is delivered
+    then.  (Where signals cannot be blocked, as on Windows, the server just runs.)
+    """
+    block = getattr(signal, "pthread_sigmask", None)
+    serve = getattr(server, "serve", None)
+    if block is None or serve is None or threading.current_thread() is not threading.main_thread():
+        server.run(sockets=[sock])
+        return
+
+    async def serve_unblocked(sockets: Any = None) -> None:
+        block(signal.SIG_UNBLOCK, {signal.SIGINT})
+        await serve(sockets=sockets)
+
+    server.serve = serve_unblocked  # what server.run() awaits, on any uvicorn version
+    previous = block(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        server.run(sockets=[sock])
+    finally:
+        block(signal.SIG_SETMASK, previous)
 
 
 class Running:

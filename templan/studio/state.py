@@ -288,8 +288,8 @@ class Studio:
 
         given = os.fspath(source)
         path = resolve(given)  # a shipped example by name, as load_domain("tea")
-        if not os.path.exists(path):
-            suggestion = hint(given)
+        if not os.path.exists(path) and not path.lower().endswith(DOMAIN_SUFFIXES):
+            suggestion = hint(given)  # (a domain file's DomainError names it and hints)
             raise FileNotFoundError(
                 errno.ENOENT, "no such file" + (f" ({suggestion})" if suggestion else ""), given
             )
