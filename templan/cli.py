@@ -1893,7 +1893,6 @@ def studio(
     "--copy",
     "directory",
     metavar="DIR",
-    type=click.Path(file_okay=False),
     help="Copy the examples (all, or those named) into DIR, to read and edit them.",
 )
 @click.option("--force", is_flag=True, help="With --copy: overwrite files that exist.")
@@ -1922,6 +1921,10 @@ def examples_command(
     for name in names:
         example_path(name)  # an unknown name is an error, before anything is written
     if directory is not None:
+        if not directory:  # '' would copy into the current folder
+            raise UserError("--copy '': the folder name is empty (--copy . copies here)")
+        if os.path.exists(directory) and not os.path.isdir(directory):
+            raise UserError(f"{directory}: is a file, not a folder (give --copy a folder)")
         written = copy_examples(directory, names or None, overwrite=force)
         if as_json:
             emit_json([str(p) for p in written])

@@ -806,6 +806,7 @@ def read_csv(
     """
     label = _label(path)
     options = _CsvOptions(case, activity, timestamp, delimiter, sanitize, lifecycle)
+    options.check(label)
     with gc_paused():  # every event stays alive until the end, and none is cyclic
         return _csv_source(label, _csv_file(path, options, progress))
 
@@ -856,6 +857,7 @@ def iter_csv(
     """
     label = _label(path)
     options = _CsvOptions(case, activity, timestamp, delimiter, sanitize, lifecycle)
+    options.check(label)
     last: dict[str, int] | None = None
     if is_regular_file(path):
         last = {}
@@ -910,6 +912,21 @@ class _CsvOptions:
     delimiter: str | None
     sanitize: bool
     lifecycle: str | None
+
+    def check(self, label: str) -> None:
+        """Refuse one column for two roles: ``--case x --activity x`` made every
+        event a case of its own, a demo of one action named after its case."""
+        roles = [("case id", self.case), ("action", self.activity)]
+        if self.timestamp:
+            roles.append(("timestamp", self.timestamp))
+        for i, (role, column) in enumerate(roles):
+            for other, again in roles[i + 1 :]:
+                if column == again:
+                    raise DemoError(
+                        f"{label}: the {role} and the {other} are the same column "
+                        f"{shorten(column, 40)!r}: name different columns "
+                        "(--case, --activity, --timestamp)"
+                    )
 
 
 def _csv_cases(

@@ -384,3 +384,39 @@ def test_studio_ctrl_c_right_after_start_is_quiet() -> None:
     assert p.returncode == 130
     lines = [line for line in err.splitlines() if "is not saved" not in line]
     assert lines == ["templan: interrupted"], err
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--case", "c", "--activity", "c"], "the case id and the action are the same column 'c'"),
+        (["--case", "c", "--activity", "a", "--timestamp", "a"], "the action and the timestamp"),
+    ],
+)
+def test_csv_one_column_for_two_roles_is_refused(
+    options: list[str], message: str, tmp_path: Path
+) -> None:
+    """`--case x --activity x` learned a model of one action named after a case
+    ('1'), exit 0: every event was a case of its own."""
+    path = tmp_path / "log.csv"
+    path.write_text("c,a\n1,x\n1,y\n2,y\n2,x\n")
+    result = run("learn", str(path), *options)
+    assert result.exit_code == 2 and result.stdout == ""
+    assert message in result.stderr
+    assert run("learn", str(path), "--case", "c", "--activity", "a").stdout == "{x y}\n"
+
+
+@pytest.mark.parametrize(
+    ("directory", "message"), [("", "the folder name is empty"), ("f", "is a file")]
+)
+def test_examples_copy_to_an_empty_name_or_a_file_is_refused(
+    directory: str, message: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`templan examples --copy ''` copied every example into the current folder;
+    `--copy FILE` was click's three-line usage error."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "f").write_text("x")
+    result = run("examples", "--copy", directory)
+    assert result.exit_code == 2 and message in result.stderr
+    assert len(result.stderr.splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
