@@ -332,35 +332,49 @@ def test_xes_event_with_an_attribute_twice_is_refused(key: str, tmp_path: Path) 
         read_xes(str(path))
 
 
+_HOLD_SCRIPT = """
+import asyncio, os, signal, sys, time
+from templan.studio import _run_until_interrupted
+
+started = []
+
+class Server:
+    async def serve(self, sockets=None):
+        started.append(True)
+        await asyncio.sleep(30)
+
+    def run(self, sockets=None):
+        os.kill(os.getpid(), signal.SIGINT)  # Ctrl+C before asyncio.run has set up
+        time.sleep(0.2)  # (a KeyboardInterrupt here, when it is not held back)
+        asyncio.run(self.serve(sockets=sockets))
+
+before = signal.pthread_sigmask(signal.SIG_BLOCK, set())
+try:
+    _run_until_interrupted(Server(), None)
+except KeyboardInterrupt:
+    pass
+assert signal.pthread_sigmask(signal.SIG_BLOCK, set()) == before
+print(started)
+"""
+
+
 def test_studio_holds_ctrl_c_until_the_server_coroutine_runs() -> None:
     """Ctrl+C just after the URL line came, 3 times in 10, while asyncio.run was
     still setting up: "RuntimeWarning: coroutine 'Server.serve' was never
     awaited" or "Task was destroyed but it is pending!" on stderr.  SIGINT is
-    now held back until the server's coroutine runs."""
-    import asyncio
+    now held back in the main thread until the server's coroutine runs.  (In a
+    process of its own: a signal sent to the process goes to any thread that
+    does not block it, and the test suite leaves threads about.)"""
     import os
-    import signal
-    import time
+    import subprocess
+    import sys
 
-    from templan.studio import _run_until_interrupted
-
-    started: list[bool] = []
-
-    class Server:
-        async def serve(self, sockets: object = None) -> None:
-            started.append(True)
-            await asyncio.sleep(30)
-
-        def run(self, sockets: object = None) -> None:
-            os.kill(os.getpid(), signal.SIGINT)  # Ctrl+C before asyncio.run has set up
-            time.sleep(0.2)  # (a KeyboardInterrupt here, when it is not held back)
-            asyncio.run(self.serve(sockets=sockets))
-
-    before = signal.pthread_sigmask(signal.SIG_BLOCK, set())
-    with pytest.raises(KeyboardInterrupt):
-        _run_until_interrupted(Server(), None)  # type: ignore[arg-type]
-    assert started == [True]
-    assert signal.pthread_sigmask(signal.SIG_BLOCK, set()) == before
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
+    done = subprocess.run(
+        [sys.executable, "-c", _HOLD_SCRIPT], capture_output=True, text=True, env=env, timeout=60
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == "[True]\n"
 
 
 def test_studio_ctrl_c_right_after_start_is_quiet() -> None:
