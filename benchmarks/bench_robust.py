@@ -33,7 +33,9 @@ next actions), half and half.  Every trial is seeded.
   for each recipe, the recordings without errors whose steps are exactly
   the recipe's, the ones that respect the recipe's task graph: how many
   robust learning sets aside or calls floating, and the share of task-graph
-  orders (drawn at random) the plain and the robust model accept.  With
+  orders (drawn at random) the plain and the robust model accept (robust:
+  ``floating="auto", outliers=1``; also ``outliers=1`` and ``floating="auto"``
+  alone).  With
   ``--captaincook-all``, also the recordings annotated with errors (of
   technique, measurement, timing, ...) whose steps are exactly the recipe's
   in an order its task graph allows: valid orders too.
@@ -398,12 +400,18 @@ def captaincook_recipes(
 
 
 def captaincook(path: Path, seed: int, errors_too: bool = False) -> list[tuple[object, ...]]:
-    """Per recipe: (recipe, recordings, set aside, floating, plain share, robust share)."""
+    """Per recipe: (recipe, recordings, set aside, floating, plain share, robust share,
+    share with ``outliers=1`` alone, share with ``floating="auto"`` alone).
+
+    *Robust* is ``floating="auto", outliers=1``, the combination the docs
+    recommend for messy data; set aside and floating are its.
+    """
     rows = []
     rng = random.Random(seed)
     for recipe, valid, labels, after in captaincook_recipes(path, errors_too):
         plain = learn(valid)
         robust = learn(valid, floating="auto", outliers=1)
+        alone = (learn(valid, outliers=1), learn(valid, floating="auto"))
         orders = []
         for _ in range(200):  # random linear extensions of the task graph
             done: list[str] = []
@@ -422,6 +430,7 @@ def captaincook(path: Path, seed: int, errors_too: bool = False) -> list[tuple[o
                 len(robust.floating),
                 round(sum(plain.accepts(o) for o in orders) / len(orders), 3),
                 round(sum(robust.accepts(o) for o in orders) / len(orders), 3),
+                *(round(sum(m.accepts(o) for o in orders) / len(orders), 3) for m in alone),
             )
         )
     return rows
@@ -519,16 +528,32 @@ def main() -> None:
     if args.captaincook is not None and want("captaincook"):
         which = "every valid order" if args.captaincook_all else "without errors"
         print(f"\nreal recordings (CaptainCook4D, {which}): per recipe")
-        print(f"  {'recipe':<34} {'rec':>4} {'aside':>6} {'float':>6} {'plain':>6} {'robust':>7}")
+        print("  (aside, float, robust: floating='auto', outliers=1; shares of valid orders)")
+        print(
+            f"  {'recipe':<34} {'rec':>4} {'aside':>6} {'float':>6} {'plain':>6} {'robust':>7}"
+            f" {'out=1':>6} {'auto':>6}"
+        )
         rows = captaincook(args.captaincook, seed=base + 5, errors_too=args.captaincook_all)
-        for recipe, n, aside, floating, plain, robust in rows:
-            print(f"  {recipe:<34} {n:>4} {aside:>6} {floating:>6} {plain:>6} {robust:>7}")
+        for recipe, n, aside, floating, plain, robust, out1, auto in rows:
+            print(
+                f"  {recipe:<34} {n:>4} {aside:>6} {floating:>6} {plain:>6} {robust:>7}"
+                f" {out1:>6} {auto:>6}"
+            )
         total = sum(r[1] for r in rows)  # type: ignore[misc]
         aside = sum(r[2] for r in rows)  # type: ignore[misc]
         print(f"  {len(rows)} recipes, {total} recordings, {aside} set aside")
         write_csv(
             "robust_captaincook_all" if args.captaincook_all else "robust_captaincook",
-            ["recipe", "recordings", "set_aside", "floating", "plain_share", "robust_share"],
+            [
+                "recipe",
+                "recordings",
+                "set_aside",
+                "floating",
+                "plain_share",
+                "robust_share",
+                "outliers1_share",
+                "auto_share",
+            ],
             rows,
         )
 

@@ -1468,3 +1468,166 @@ def test_u_pool_skips_only_draws_that_widen_nothing(monkeypatch, m: int, k: int)
     monkeypatch.setattr(_diagnose, "_U_POOL", {})
     assert _diagnose._u_pool(m, k) == skipped
     assert all(x == 0.0 for vec in skipped for x in vec)
+
+
+PANCAKES = [
+    "s5 s9 s1 s12 s7 s3 s11 s6 s13 s8 s10 s14 s2 s4",
+    "s9 s5 s12 s1 s7 s3 s11 s6 s8 s13 s10 s14 s2 s4",
+    "s1 s9 s5 s12 s7 s13 s3 s11 s6 s8 s10 s14 s2 s4",
+    "s12 s5 s13 s9 s1 s7 s3 s11 s6 s8 s10 s14 s2 s4",
+    "s12 s9 s5 s1 s13 s7 s3 s11 s6 s8 s10 s14 s2 s4",
+    "s5 s9 s1 s12 s7 s13 s3 s11 s6 s8 s10 s14 s2 s4",
+    "s12 s1 s13 s5 s9 s7 s3 s11 s6 s8 s10 s14 s2 s4",
+    "s12 s5 s13 s9 s1 s7 s3 s11 s6 s8 s10 s14 s2 s4",
+    "s12 s5 s1 s13 s9 s7 s3 s11 s6 s8 s10 s14 s2 s4",
+    "s1 s9 s12 s5 s7 s3 s11 s6 s8 s10 s13 s14 s2 s4",
+    "s5 s12 s9 s1 s7 s3 s11 s6 s13 s8 s10 s14 s2 s4",
+    "s5 s9 s1 s12 s7 s3 s11 s6 s13 s8 s10 s14 s2 s4",
+]
+
+
+def test_captaincook_pancakes_floater_keeps_the_places_the_plain_model_gives_it() -> None:
+    """Regression (CaptainCook4D, Blender Banana Pancakes, 2026-12-18): step s13
+    (chop a strawberry) may come any time before s2; it is named floating, and
+    its scope was the smallest group it always landed strictly inside, which
+    left out coming first: the plain model, where s13 is a child of the first
+    u-group, accepts that, so robust learning rejected valid orders the plain
+    model accepts (0.81 of the task graph's orders against 0.95)."""
+    demos = [r.split() for r in PANCAKES]
+    plain = learn(demos)
+    model = learn(demos, floating="auto")
+    assert model.floating == ("s13",)
+    first = "s13 s5 s9 s1 s12 s7 s3 s11 s6 s8 s10 s14 s2 s4".split()
+    assert plain.accepts(first) and model.accepts(first)
+    last = "s5 s9 s1 s12 s7 s3 s11 s6 s8 s10 s13 s14 s2 s4".split()
+    assert model.accepts(last)
+    # the demos alone would give the narrower scope
+    from templan.robust._learn import scope_and_breaks
+
+    interval, _ = scope_and_breaks(model.core._require(), demos, "s13")
+    assert interval is not None and model.scope("s13") is None
+
+
+def test_a_floaters_scope_never_rejects_a_place_the_plain_model_allows() -> None:
+    """Every plan of the plain model whose other actions form a plan of the
+    core is accepted by the robust model (brute force over small random sets
+    with one injected action, named or found)."""
+    rng = random.Random(11)
+    checked = 0
+    for _ in range(150):
+        m = parse(ref_text(random_model(rng, rng.randint(3, 6))))
+        demos = [list(m.sample(rng)) for _ in range(rng.randint(3, 5))]
+        for d in demos:
+            d.insert(rng.randint(0, len(d)), "X")
+        plain = learn(demos)
+        for model in (learn_robust(demos, floating=["X"]), learn(demos, floating="auto")):
+            if not model.floating:
+                continue
+            (f,) = model.floating
+            tree = plain._require()
+            if tree.kind[tree.parent[tree.index[f]]] != U:
+                continue
+            checked += 1
+            for plan in plain.plans():
+                core_plan = [a for a in plan if a != f]
+                if model.core.accepts(core_plan):
+                    assert model.accepts(plan), (demos, plan)
+    assert checked >= 50
+
+
+#: Nine recordings of a task graph of 12 steps by people with habits
+#: (``benchmarks/bench_habits.py``, task 1 of seed 0): s3 has no predecessor
+#: and need only come before s5 and s7, and the persons move it about while
+#: keeping their own order of most of the rest.
+FREE_STEP = [
+    "s1 s11 s0 s4 s2 s3 s6 s10 s5 s7 s8 s9",
+    "s11 s1 s0 s4 s2 s3 s10 s6 s5 s7 s8 s9",
+    "s4 s11 s1 s0 s2 s3 s6 s10 s5 s7 s8 s9",
+    "s11 s1 s0 s4 s2 s10 s3 s6 s5 s7 s8 s9",
+    "s1 s3 s11 s4 s2 s0 s10 s6 s5 s7 s8 s9",
+    "s3 s1 s11 s4 s2 s0 s10 s6 s5 s7 s8 s9",
+    "s3 s1 s11 s4 s2 s0 s10 s6 s5 s7 s8 s9",
+    "s11 s1 s0 s4 s2 s3 s6 s10 s5 s7 s8 s9",
+    "s11 s1 s4 s0 s3 s2 s6 s10 s5 s7 s8 s9",
+]
+
+
+def test_a_free_step_among_habits_is_not_floating(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Regression (2026-12-18): the recordings above counted as 9 independent
+    draws for the floater tests (8 distinct in s3's u-group), and s3 was named
+    floating (5.7 bits restored, chance 0.0017); without it the others are in
+    6 distinct orders whose u-groups keep more pairs of children in one order
+    than independent draws would (habits, worth 4 draws), and with 4 draws as
+    much structure has a chance of 0.0037, above the level.  With the habit
+    test switched off it is named again."""
+    import templan.robust._learn as robust_learn
+
+    demos = [r.split() for r in FREE_STEP]
+    assert robust_learn.core_draws(demos, "s3") == 4
+    model = learn(demos, floating="auto")
+    assert model.floating == () and model == learn(demos)
+    monkeypatch.setattr(robust_learn, "core_draws", lambda demos, action: 10**9)
+    assert learn(demos, floating="auto").floating == ("s3",)
+
+
+def test_habit_draws_counts_pairs_of_any_u_group_as_one_by_one() -> None:
+    """The unanimous pairs counted on bit sets, and the pairs' chances grouped by
+    weight, give the number of draws that comparing every pair one by one gives
+    (random sets of random models, demos drawn uniformly or habitually); and a
+    u-group of more than 64 children, left out of the habit test before
+    2026-12-18, is counted: demos that keep its children in one of two orders
+    with a few moves are worth fewer draws than there are demos."""
+    from templan.learn import positions
+    from templan.robust._detect import _first_actions
+    from templan.robust._diagnose import _child_orders, _pair_draws, habit_draws
+
+    def one_by_one(tree, pos_list) -> int:  # the code before 2026-12-18, for m <= 64
+        agree, shares = 0, []
+        starts = _first_actions(tree)
+        for v, orders in _child_orders(tree, pos_list):
+            m = len(orders[0])
+            kids = tree.children[v]
+            weight = [starts[c] for c in kids]
+            ranks = [{c: i for i, c in enumerate(order)} for order in orders]
+            for a in range(m):
+                for b in range(a + 1, m):
+                    shares.append(weight[a] / (weight[a] + weight[b]))
+                    forward = ranks[0][a] < ranks[0][b]
+                    agree += all((r[a] < r[b]) == forward for r in ranks[1:])
+        return _pair_draws(agree, shares, len(pos_list), 0.05) if shares else len(pos_list)
+
+    rng = random.Random(21)
+    fewer = 0
+    for trial in range(120):
+        m = parse(ref_text(random_model(rng, rng.randint(4, 14))))
+        k = rng.randint(3, 9)
+        if trial % 2:
+            demos = [list(m.sample(rng)) for _ in range(k)]
+        else:  # habits: two orders, each repeated with one neighbour swap at most
+            habits = [list(m.sample(rng)) for _ in range(2)]
+            demos = []
+            for _ in range(k):
+                d = list(rng.choice(habits))
+                i = rng.randrange(len(d) - 1)
+                d[i], d[i + 1] = d[i + 1], d[i]
+                demos.append(d)
+        demos = [list(d) for d in dict.fromkeys(tuple(d) for d in demos)]
+        if len(demos) < 3:
+            continue
+        tree = learn(demos)._require()
+        pos = [positions(d, tree.index, tree.names, None) for d in demos]
+        assert habit_draws(tree, pos) == one_by_one(tree, pos)
+        fewer += habit_draws(tree, pos) < len(demos)
+    assert fewer >= 10
+    names = [f"a{i}" for i in range(100)]
+    orders = [rng.sample(names, 100) for _ in range(2)]  # two persons' orders
+    demos = []
+    for j in range(8):
+        d = list(orders[j % 2])
+        d.insert(rng.randrange(100), d.pop(rng.randrange(100)))  # one step moved
+        demos.append(d)
+    tree = learn(demos)._require()
+    assert tree.kind[tree.root] == U and len(tree.children[tree.root]) > 64
+    pos = [positions(d, tree.index, tree.names, None) for d in demos]
+    assert habit_draws(tree, pos) < 8
+    assert one_by_one(tree, pos) == habit_draws(tree, pos)

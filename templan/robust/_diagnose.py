@@ -93,6 +93,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
@@ -656,8 +657,11 @@ def _widenings(
 
 # -- habits: how many independent draws the demos are worth --------------------------
 
-#: The children of a u-group are compared pairwise up to this many (O(m^2 K)).
-_HABIT_PAIRS = 64
+#: The children of a u-group are compared pairwise up to this many: bit sets of
+#: m bits per child, O(K m) operations on them (O(K m^2 / 64) word steps), and
+#: m of them kept (2 MB at the limit).  Until 2026-12-18 the limit was 64, the
+#: pairs compared one by one in Python (O(K m^2) steps).
+_HABIT_PAIRS = 4096
 #: The demos show a habit when as many draws as there are demos would show their
 #: agreement with a chance below this ...
 _HABIT_SEEN = 0.01
@@ -720,14 +724,20 @@ def _poisson_upper(mean: float, at_least: int) -> float:
 
 
 def _pair_draws(
-    agree: int, shares: Sequence[float], k_demos: int, level: float, seen: float = _HABIT_SEEN
+    agree: int,
+    shares: Sequence[float],
+    k_demos: int,
+    level: float,
+    seen: float = _HABIT_SEEN,
+    times: Sequence[int] | None = None,
 ) -> int:
     """The most independent draws that `agree` unanimous pairs of children allow.
 
     `shares` holds, per pair of children of a u-group, the chance that the
     first comes before the second in one draw (1/2 for uniform
     arrangements; ``w_a / (w_a + w_b)`` under lazy traversal, ``w`` the
-    number of actions that can start a child).  The pair is in the same
+    number of actions that can start a child); with `times`, ``shares[i]``
+    stands for ``times[i]`` pairs.  The pair is in the same
     order in ``k`` independent draws with chance ``p^k + (1 - p)^k`` (at
     least ``2^(1 - k)``, the uniform one, so this covers both ways of
     drawing).  When `k_demos` draws show `agree` or more unanimous pairs
@@ -737,13 +747,58 @@ def _pair_draws(
     sum of those chances as its mean: no smaller than the exact tail above
     the mean, so never fewer draws than the data allow).
     """
-    if _poisson_tail(sum(p**k_demos + (1.0 - p) ** k_demos for p in shares), agree) >= seen:
+    many = [1] * len(shares) if times is None else times
+
+    def mean(k: int) -> float:
+        return sum(c * (p**k + (1.0 - p) ** k) for p, c in zip(shares, many))
+
+    if _poisson_tail(mean(k_demos), agree) >= seen:
         return k_demos
     for k in range(k_demos - 1, 1, -1):
-        mean = sum(p**k + (1.0 - p) ** k for p in shares)
-        if _poisson_tail(mean, agree) >= level:
+        if _poisson_tail(mean(k), agree) >= level:
             return k
     return 1
+
+
+def _unanimous_pairs(orders: Sequence[Sequence[int]]) -> int:
+    """How many pairs of ``0..m-1`` every order of `orders` keeps the same way.
+
+    Each order gives, per item, the set of items after it (a bit set); the
+    pairs are the bits left in the intersections over the orders.  O(K m)
+    operations on sets of m bits.
+
+    >>> _unanimous_pairs([(0, 1, 2, 3), (1, 0, 2, 3), (0, 1, 3, 2)])
+    4
+    """
+    m = len(orders[0])
+    common = [-1] * m
+    for order in orders:
+        after = 0
+        for c in reversed(order):
+            common[c] &= after
+            after |= 1 << c
+    return sum(x.bit_count() for x in common)
+
+
+def _pair_shares(weight: Sequence[int]) -> tuple[list[float], list[int]]:
+    """The chances ``w_a / (w_a + w_b)`` of all pairs of children, as distinct
+    values and how many pairs have each: O(m + d^2) for d distinct weights.
+
+    >>> _pair_shares([1, 1, 1, 3])
+    ([0.5, 0.25], [3, 3])
+    """
+    by = Counter(weight)
+    values = sorted(by)
+    shares: list[float] = []
+    times: list[int] = []
+    for i, a in enumerate(values):
+        if by[a] > 1:
+            shares.append(0.5)
+            times.append(by[a] * (by[a] - 1) // 2)
+        for b in values[i + 1 :]:
+            shares.append(a / (a + b))
+            times.append(by[a] * by[b])
+    return shares, times
 
 
 def habit_draws(tree: Tree, pos_list: Sequence[Sequence[int]], level: float = _HABIT_LEVEL) -> int:
@@ -763,9 +818,10 @@ def habit_draws(tree: Tree, pos_list: Sequence[Sequence[int]], level: float = _H
     with a chance below :data:`_HABIT_SEEN` (1%; :func:`_pair_draws`):
     uniform and lazy draws get their own number in 98% to 100% of sets,
     habitual demos fewer.  Pairs of u-groups of more than
-    :data:`_HABIT_PAIRS` children are not counted.  `pos_list` are
-    positions by the reference index of `tree`.  O(K n + K sum of m^2) for
-    u-groups of m children.
+    :data:`_HABIT_PAIRS` (4,096) children are not counted.  `pos_list` are
+    positions by the reference index of `tree`.  O(K n) plus O(K m) steps
+    on bit sets of m bits for each u-group of m children
+    (:func:`_unanimous_pairs`).
 
     Examples
     --------
@@ -786,25 +842,20 @@ def habit_draws(tree: Tree, pos_list: Sequence[Sequence[int]], level: float = _H
         return k_demos
     agree = 0
     shares: list[float] = []
+    times: list[int] = []
     starts = _first_actions(tree)
     for v, orders in groups:
-        m = len(orders[0])
-        if m > _HABIT_PAIRS:
+        if len(orders[0]) > _HABIT_PAIRS:
             continue
         kids = tree.children[v]
         assert kids is not None
-        weight = [starts[c] for c in kids]
-        ranks = [_to_pos(order) for order in orders]
-        head, rest = ranks[0], ranks[1:]
-        for a in range(m):
-            for b in range(a + 1, m):
-                shares.append(weight[a] / (weight[a] + weight[b]))
-                forward = head[a] < head[b]
-                if all((rank[a] < rank[b]) == forward for rank in rest):
-                    agree += 1
+        agree += _unanimous_pairs(orders)
+        more, many = _pair_shares([starts[c] for c in kids])
+        shares.extend(more)
+        times.extend(many)
     if not shares:
         return k_demos
-    return _pair_draws(agree, shares, k_demos, level)
+    return _pair_draws(agree, shares, k_demos, level, times=times)
 
 
 #: How many of the widest demos are judged against the others without them.

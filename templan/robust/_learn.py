@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 from .._tree import LEAF, Tree, U
@@ -17,7 +17,7 @@ from ._detect import (
     candidates,
     chance_bound,
 )
-from ._diagnose import DemoVerdict, diagnose_demos, materialize
+from ._diagnose import DemoVerdict, diagnose_demos, habit_draws, materialize
 from ._free import RobustTEM, _Free, group_text, short
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -355,6 +355,14 @@ def find_floating(
             ok, p, evidence = _is_floating(c, tree.n, alpha, min_bits)
             if not ok:
                 continue
+            draws = core_draws(current, c.action)
+            if draws is not None and draws < c.k_demos:  # habits: worth fewer draws
+                if draws < 3:
+                    continue
+                c = replace(c, k_demos=draws, k_local=min(c.k_local, draws))
+                ok, p, evidence = _is_floating(c, tree.n, alpha, min_bits)
+                if not ok:
+                    continue
             if jackknife and not _survives(current, c.action, alpha, min_bits):
                 continue
             if placement_chance(current, c.action) < alpha:
@@ -366,6 +374,46 @@ def find_floating(
         found.append(best)
         current = [tuple(a for a in d if a != best.action) for d in current]
     return found
+
+
+def core_draws(demos: Sequence[Sequence[str]], action: str) -> int | None:
+    """How many independent draws the demos without `action` are worth, or None
+    when they show no habit.
+
+    The tests of a floating action count the demos (distinct in its
+    u-group's parent) as independent draws of the model: arrangements of
+    its u-group's children for the chance level, plans for the likelihood.
+    People repeat their habits, so recordings agree more than independent
+    draws would, and a step the task leaves free, moved about by people who
+    otherwise do the task their own way every time, looks like a floating
+    action whose removal restores structure, which is only their habits.
+    So the demos without `action` (its core demos, the distinct ones) are
+    judged by the habit test of the slip evidence
+    (:func:`templan.robust._diagnose.habit_draws`: how many pairs of
+    children of the core's u-groups do all of them keep in one order?).
+    When they are worth fewer draws than there are distinct core demos, that
+    number is the answer; otherwise None (no habit shows, and demos whose
+    core repeats while the action moves count in full: that is how a
+    floating action shows itself).  Demos drawn uniformly or by lazy
+    traversal show no habit in 98% to 100% of the sets.  O(K n + K m) steps
+    on bit sets for u-groups of m children.
+
+    Examples
+    --------
+    >>> demos = [list(d) for d in ["gdxafbce", "cgdfxeab", "gdxfacbe", "gxcfdeab", "gxdfabec"]]
+    >>> core_draws(demos, "x")   # two persons' orders of the others, with a swap each time
+    2
+    >>> core_draws([list("xabc"), list("axbc"), list("abxc")], "x") is None
+    True
+    """
+    from ..learn import learn, positions
+
+    distinct = list(dict.fromkeys(tuple(a for a in d if a != action) for d in demos))
+    if len(distinct) < 3:
+        return None
+    tree = learn(distinct)._require()
+    draws = habit_draws(tree, [positions(d, tree.index, tree.names, None) for d in distinct])
+    return draws if draws < len(distinct) else None
 
 
 def placement_chance(demos: Sequence[Sequence[str]], action: str) -> float:
@@ -500,6 +548,51 @@ def scope_and_breaks(
         lo = min(lo, *idx)
         hi = max(hi, *idx)
     return (tree.start[kids[lo]], tree.end[kids[hi]]), breaks
+
+
+def plain_places(plain: Tree, demos: Sequence[Sequence[str]], action: str) -> list[Sequence[str]]:
+    """`demos` and, where `plain` lets `action` take any place of a u-group,
+    each demo with `action` moved to that group's first and to its last place.
+
+    `plain` is the plain model of `demos` (floating actions and all).  When
+    `action` is a child of a u-group there, every plan of the plain model
+    may have it anywhere among the u-group's actions, first and last
+    included; a scope read off the demos alone may leave those places out
+    (they never show them), so robust learning would reject plans the plain
+    model accepts, and not because of any structure the floating action's
+    removal restores.  The scope is read off these demos as well, so it
+    keeps every place the plain model gives the action, relative to the
+    other actions of each demo.  (Between the two, the action's neighbours
+    lie inside the span of the u-group's other actions, which a group
+    containing both ends contains.)  O(K n).
+
+    Examples
+    --------
+    >>> from templan import learn
+    >>> demos = [list("abxcd"), list("cxabd"), list("bcaxd")]
+    >>> print(learn(demos))
+    <[a b x c] d>
+    >>> [''.join(d) for d in plain_places(learn(demos)._require(), demos, "x")]
+    ['abxcd', 'cxabd', 'bcaxd', 'xabcd', 'abcxd', 'xcabd', 'cabxd', 'xbcad', 'bcaxd']
+    """
+    out = list(demos)
+    x = plain.index.get(action)
+    if x is None:
+        return out
+    v = plain.parent[x]
+    if v < 0 or plain.kind[v] != U:
+        return out
+    names = plain.names
+    inside = {names[i] for i in range(plain.start[v], plain.end[v] + 1)} - {action}
+    for d in demos:
+        rest = [a for a in d if a != action]
+        where = [i for i, a in enumerate(rest) if a in inside]
+        if not where:
+            continue
+        lo, hi = where[0], where[-1] + 1
+        out.append(rest[:lo] + [action] + rest[lo:])
+        out.append(rest[:hi] + [action] + rest[hi:])
+    return out
 
 
 def _merge_overlaps(free: list[_Free]) -> None:
@@ -685,10 +778,13 @@ def learn_robust(
         core = learn(core_demos) if drop else full
     tree = core._require()
     kept_demos = [items[k] for k in kept]
+    plain = (learn(kept_demos) if len(kept) < len(items) else full)._require() if chosen else None
     free: list[_Free] = []
     reports: list[FloatingReport] = []
     for a in chosen:
-        interval, breaks = scope_and_breaks(tree, kept_demos, a)
+        _, breaks = scope_and_breaks(tree, kept_demos, a)
+        assert plain is not None
+        interval, _ = scope_and_breaks(tree, plain_places(plain, kept_demos, a), a)
         if scope == "anywhere":
             interval = None
         lo, hi = interval if interval is not None else (None, None)
