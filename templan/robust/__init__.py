@@ -9,7 +9,8 @@ through all of that and says what it set aside and why:
 * **floating actions**: :func:`learn_robust` (also ``templan.learn(demos,
   floating="auto")``) finds actions whose removal restores structure beyond
   chance, learns the model of the rest and lets each floating action go
-  anywhere inside the smallest group that always contains it; the result, a
+  anywhere inside the smallest group that always contains it, and wherever
+  the plain model lets it go; the result, a
   :class:`RobustTEM`, answers ``accepts``, ``check``, ``executor``,
   ``count``, ``plans`` and ``sample`` with the floating actions honoured;
 * **mistaken demos**: :func:`diagnose_demos` (and ``learn(demos,

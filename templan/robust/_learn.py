@@ -681,8 +681,10 @@ def learn_robust(
         least), whatever the chance level and the likelihood.
     scope : "group" or "anywhere"
         Where a floating action may go: strictly inside the smallest group
-        of the core that contains it in every demo (the default, the most
-        specific choice the demos allow), or anywhere.
+        of the core that contains it in every demo, and at every place the
+        plain model gives it there (the default: the most specific choice
+        the demos allow that takes no place away from the plain model; see
+        :func:`plain_places`), or anywhere.
     max_floating : int, optional
         Find at most this many floating actions.
 
