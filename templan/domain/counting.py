@@ -148,16 +148,24 @@ class _BlockType:
     """
 
     __slots__ = (
+        "add_hub",
+        "add_priv",
         "children",
         "clear_hub",
         "clear_priv",
+        "cons_hub",
+        "dels_hub",
         "hub_pre",
         "k",
+        "needs",
         "out_priv",
         "preds",
         "priv",
         "reads",
         "rest_reads",
+        "rest_touch",
+        "supply_hub",
+        "writes",
     )
 
     def __init__(
@@ -178,6 +186,19 @@ class _BlockType:
         R, WL = counter.R, counter.WL
         self.reads = [R[c] for c in children]
         self.clear_hub = [WL[c] & hub for c in children]
+        # For the dead-state test (_Counter._dead): the facts each child needs
+        # when it starts, what it may make true (hub facts, and the
+        # representative's private facts as facts), the hub facts it consumes
+        # (a leaf that requires and deletes them) and those it supplies.
+        need, A = counter.need, counter.A
+        self.needs = [need[c] for c in children]
+        self.add_hub = [A[c] & hub for c in children]
+        self.add_priv = [A[c] & ~hub for c in children]
+        self.cons_hub = [counter.consumes[c] & hub for c in children]
+        self.supply_hub = [A[c] & ~need[c] & hub for c in children]
+        self.writes = [counter.W[c] & hub for c in children]
+        self.dels_hub = [counter.D[c] & hub for c in children]
+        self.rest_touch: dict[int, tuple[int, int, int]] = {}
         self.clear_priv = []
         self.out_priv = []  # per child: [(fact bit, canonical bit)] it may write
         for c in children:
@@ -201,6 +222,20 @@ class _BlockType:
             self.rest_reads[done] = r
         return r
 
+    def touch(self, done: int, hub: int) -> tuple[int, int, int]:
+        """Hub facts read or written, made true, made false by the children not in `done`."""
+        got = self.rest_touch.get(done)
+        if got is None:
+            t = a = d = 0
+            for i in range(self.k):
+                if not done >> i & 1:
+                    t |= self.reads[i] | self.writes[i]
+                    a |= self.add_hub[i]
+                    d |= self.dels_hub[i]
+            got = (t & hub, a, d)
+            self.rest_touch[done] = got
+        return got
+
     def to_facts(self, priv: int) -> int:
         facts = 0
         bits = self.priv
@@ -217,14 +252,20 @@ class _Component:
     __slots__ = (
         "blocks",
         "const_out",
+        "flat",
+        "hk_add",
         "hk_clear",
+        "hk_cons",
+        "hk_need",
         "hk_pre_blocks",
         "hk_pre_hub",
         "hk_reads",
+        "hk_supply",
         "hub",
         "hubkids",
         "id",
         "kids",
+        "of_type",
         "out",
         "out_dep",
         "types",
@@ -241,6 +282,10 @@ class _Component:
         #: blocks: (type id, children in canonical order, private facts in canonical order)
         self.blocks: list[tuple[int, list[int], list[int]]] = []
         self.types: list[_BlockType] = []
+        #: Every child a leaf, no hub children: the state search runs on
+        #: action signatures instead (_Counter._gen_flat).
+        self.flat = False
+        self.of_type: dict[int, list[tuple[list[int], list[int]]]] = {}  # type -> blocks
         #: Hub children: ordered by precedences with many blocks alike (a final
         #: step after every part), kept out of the blocks so that those stay
         #: alike.  Their progress is a bitmask in the search state.
@@ -249,6 +294,10 @@ class _Component:
         self.hk_pre_blocks: list[dict[int, int]] = []  # hub child -> {type: canonical mask}
         self.hk_reads: list[int] = []
         self.hk_clear: list[int] = []
+        self.hk_need: list[int] = []  # facts each hub child needs when it starts
+        self.hk_add: list[int] = []  # hub facts it may make true
+        self.hk_cons: list[int] = []  # ... consumes (a leaf that requires and deletes)
+        self.hk_supply: list[int] = []  # ... supplies (makes true, not needing them)
 
 
 class _UInfo:
@@ -318,7 +367,7 @@ def _store_key(key: Key, canon: list[int]) -> Key | None:
     (('S', 9, 0, 1, 5), None)
     """
     tag = key[0]
-    if tag == "C":
+    if tag == "C" or tag == "P":
         return None
     if tag == "S":
         return ("S", canon[key[1]], *key[2:])
@@ -487,6 +536,10 @@ class _Counter:
             self.rules = normalise(tree, [*eng.prec, *derived])
             if self.rules.zero:
                 self.impossible = True
+        if not self.impossible and _unreachable(
+            rq, ad, de, initial & dyn, goal, [*eng.prec, *derived]
+        ):
+            self.impossible = True
         self.derived = derived
         self.goal = goal
         self.initial = initial & dyn
@@ -519,6 +572,12 @@ class _Counter:
             s, e = (v, v) if v < n else (start[v], end[v])
             L[v] = pre[s] | suf[e + 1] | self.goal
         self.R, self.A, self.D, self.W, self.L = Rn, A, D, W, L
+        # For the dead-state test: the facts a node needs true when it starts
+        # (a leaf its requires; a group what it reads and never makes true
+        # itself, since it runs without interruption) and the facts a leaf
+        # consumes (requires and deletes).
+        self.need = [Rn[v] if v < n else Rn[v] & ~A[v] for v in range(size)]
+        self.consumes = [rq[x] & de[x] for x in range(n)] + [0] * (size - n)
         self.WL = [W[v] & L[v] for v in range(size)]
         self.leaf_out = [ad[x] & self.WL[x] for x in range(n)]
         # Plain counts of fact-free subtrees (precedences only), on demand.
@@ -637,6 +696,8 @@ class _Counter:
             return self._gen_seq(key[1], key[2], key[3], key[4])
         if tag == "C":
             return self._gen_comp(key[1], key[2], key[3], key[4], key[5])
+        if tag == "P":
+            return self._gen_flat(key[1], key[2], key[3], key[4])
         if tag == "R":
             return self._gen_r(key[1], key[2])
         return self._gen_u(key[1], key[2])
@@ -697,6 +758,20 @@ class _Counter:
         every = (1 << len(hubkids)) - 1
         if not blocks and hd == every:
             return {(hub & comp.out_dep) | comp.const_out: 1}
+        if comp.flat:
+            return (yield from self._enter_flat(v, comp, hub, blocks))
+        if self._dead(comp, hub, hd, blocks):
+            return {}
+        if hd == every and len(blocks) > 1:
+            split = self._split(v, cid, comp, hub, blocks)
+            if split is not None:
+                result, parts = split
+                for key in parts:
+                    value = yield key
+                    if not value:
+                        return {}
+                    result = _product(result, value)
+                return result
         types = comp.types
         transfer = self._transfer
         comp_hub = comp.hub
@@ -788,6 +863,293 @@ class _Counter:
                         _accumulate(acc, value, cnt * m)
             i += m
         return acc
+
+    # -- flat components: a search over action signatures ---------------------------------
+    def _enter_flat(self, v: int, comp: _Component, hub: int, blocks: tuple) -> _Gen:
+        """A flat component's state (see :meth:`_gen_flat`) from its block state."""
+        R, A, D = self.R, self.A, self.D
+        comp_hub = comp.hub
+        raw: list[_Sig] = []
+        # Blocks alike are interchangeable: the j-th entry of a type stands
+        # for the j-th block of that type, with its own private facts.
+        seen: dict[int, int] = {}
+        facts = hub
+        for t, bs in blocks:
+            typ = comp.types[t]
+            k = typ.k
+            j = seen.get(t, 0)
+            seen[t] = j + 1
+            children, priv = comp.of_type[t][j]
+            p = bs >> k
+            mine = 0
+            for i, bit in enumerate(priv):
+                mine |= bit
+                if p >> i & 1:
+                    facts |= bit
+            mask = comp_hub | mine
+            done = bs & ((1 << k) - 1)
+            left = [ci for ci in range(k) if not done >> ci & 1]
+            pos = {ci: i for i, ci in enumerate(left)}
+            block = []
+            for ci in left:
+                c = children[ci]
+                pm = 0
+                m = typ.preds[ci] & ~done
+                while m:
+                    low = m & -m
+                    m ^= low
+                    pm |= 1 << pos[low.bit_length() - 1]
+                block.append((R[c] & mask, A[c] & mask, D[c] & mask, pm))
+            raw.extend(_pieces(block))
+        got = _flat_key(v, comp.id, comp.out_dep, facts, raw)
+        if got is None:
+            return {}
+        settled, key = got
+        value = (yield key) if key[4] else {0: 1}
+        out = settled | comp.const_out
+        return {o | out: c for o, c in value.items()}
+
+    def _gen_flat(self, v: int, cid: int, f: int, blocks: tuple) -> _Gen:
+        """A flat component from state (facts `f`, `blocks` of action signatures left).
+
+        In a component of actions (leaves) with no private facts, an action
+        is all its *signature*: the facts it requires, adds and deletes.  The
+        state is the facts that may still change and the multiset of blocks
+        left, a block being the signatures of actions still tied by
+        precedences (a tuple of (requires, adds, deletes, predecessors in the
+        tuple)).  Each state is canonical (:func:`_flat_key`): a fact that
+        can no longer change (true with no deleter left, or false with no
+        adder left) is dropped from the state and from every signature, so
+        actions that differed only in settled facts become alike and merge;
+        blocks whose precedences are all met fall apart into single actions.
+        Then, before any successor is made: a state proved dead by relaxed
+        reachability or supply and demand (:func:`_flat_dead`) counts zero,
+        and a state whose blocks fall into parts that share no fact that may
+        still change splits into them (multinomial of their sizes times the
+        product of their values).  Values are the facts left for later
+        (restricted to those that may still change; the caller adds the
+        settled ones) -> number of orders, as for every state.
+        """
+        comp = self._u_info(v).comps[cid]
+        out_dep = comp.out_dep
+        if _flat_dead(f, blocks):
+            return {}
+        nb = len(blocks)
+        if nb > 1:
+            touched = []
+            for b in blocks:
+                t = 0
+                for r, a, d, _ in b:
+                    t |= r | a | d
+                touched.append(t)
+            uf = _UnionFind(nb)
+            first: dict[int, int] = {}
+            for i, t in enumerate(touched):
+                m = t
+                while m:
+                    bit = m & -m
+                    m ^= bit
+                    j = first.setdefault(bit, i)
+                    if j != i:
+                        uf.union(j, i)
+            groups = uf.groups(range(nb))
+            if len(groups) > 1:
+                sizes = []
+                keys = []
+                for group in groups:
+                    t = 0
+                    size = 0
+                    for i in group:
+                        t |= touched[i]
+                        size += len(blocks[i])
+                    sizes.append(size)
+                    keys.append(("P", v, cid, f & t, tuple(blocks[i] for i in group)))
+                result: Value = {0: _multinomial(sizes)}
+                for key in keys:
+                    value = yield key
+                    if not value:
+                        return {}
+                    result = _product(result, value)
+                return result
+        acc: Value = {}
+        i = 0
+        while i < nb:
+            b = blocks[i]
+            m = 1
+            while i + m < nb and blocks[i + m] == b:
+                m += 1
+            rest = blocks[:i] + blocks[i + 1 :]
+            for ci, (r, a, d, pm) in enumerate(b):
+                if pm or r & ~f:
+                    continue
+                f2 = (f & ~d) | a
+                got = _flat_key(v, cid, out_dep, f2, [*rest, *_pieces(_without(b, ci))])
+                if got is None:
+                    continue
+                settled, key = got
+                value = (yield key) if key[4] else {key[3] & out_dep: 1}
+                for o, c in value.items():
+                    o |= settled
+                    acc[o] = acc.get(o, 0) + c * m
+            i += m
+        return acc
+
+    def _dead(self, comp: _Component, hub: int, hd: int, blocks: tuple) -> bool:
+        """Is the component state (hub facts, hub children done, blocks) proved dead?
+
+        The tests of :func:`_unreachable`, on what is left of the component
+        from this state: relaxed reachability with precedences (nothing is
+        deleted; a child runs once its requires hold, the children of its
+        block it follows ran and its hub children ran; a hub child once its
+        hub children and the block children it follows ran), then supply and
+        demand of each hub fact (its consumers left are at most its adders
+        left that do not need it, plus one if it is true now).  Both only fail states with no
+        valid completion, so counts stay exact; a dead state is not expanded,
+        which saves its whole subtree of states that all count zero.  A
+        state's blocks alike are tested once.  O(children left * passes).
+        """
+        types = comp.types
+        hubkids = comp.hubkids
+        # Pending children: (entry, canonical child); entry = [type, ran, private facts, id].
+        entries = []
+        pending = []
+        demand: dict[int, int] = {}
+        supply: dict[int, int] = {}
+        last = None
+        m = 0
+        for idx in range(len(blocks) + 1):
+            entry = blocks[idx] if idx < len(blocks) else None
+            if entry == last:
+                m += 1
+                continue
+            if last is not None:
+                e = entries[-1]
+                typ = e[0]
+                for ci in range(typ.k):
+                    if not e[1] >> ci & 1:
+                        pending.append((e, ci))
+                        if typ.cons_hub[ci]:
+                            _tally(demand, typ.cons_hub[ci], m)
+                        if typ.supply_hub[ci]:
+                            _tally(supply, typ.supply_hub[ci], m)
+            if entry is None:
+                break
+            last = entry
+            m = 1
+            t, bs = entry
+            typ = types[t]
+            k = typ.k
+            entries.append([typ, bs & ((1 << k) - 1), typ.to_facts(bs >> k), t])
+        # Supply and demand of the hub facts (hub children included).
+        hub_left = [j for j in range(len(hubkids)) if not hd >> j & 1]
+        for j in hub_left:
+            _tally(demand, comp.hk_cons[j], 1)
+            _tally(supply, comp.hk_supply[j], 1)
+        for bit, uses in demand.items():
+            if uses > supply.get(bit, 0) + (1 if hub & bit else 0):
+                return True
+        # Relaxed reachability with precedences, over the children left.
+        reach = hub
+        ran_hub = hd
+        while pending or hub_left:
+            rest = []
+            for item in pending:
+                e, ci = item
+                typ = e[0]
+                if (
+                    typ.preds[ci] & ~e[1]
+                    or typ.hub_pre[ci] & ~ran_hub
+                    or typ.needs[ci] & ~(reach | e[2])
+                ):
+                    rest.append(item)
+                    continue
+                e[1] |= 1 << ci
+                reach |= typ.add_hub[ci]
+                e[2] |= typ.add_priv[ci]
+            hub_rest = []
+            for j in hub_left:
+                need = comp.hk_pre_blocks[j]
+                if (
+                    comp.hk_pre_hub[j] & ~ran_hub
+                    or comp.hk_need[j] & ~reach
+                    or (need and any(need.get(e[3], 0) & ~e[1] for e in entries))
+                ):
+                    hub_rest.append(j)
+                    continue
+                ran_hub |= 1 << j
+                reach |= comp.hk_add[j]
+            if len(rest) == len(pending) and len(hub_rest) == len(hub_left):
+                return True
+            pending, hub_left = rest, hub_rest
+        return False
+
+    def _split(
+        self, v: int, cid: int, comp: _Component, hub: int, blocks: tuple
+    ) -> tuple[Value, list[Key]] | None:
+        """Split a component state into parts that no longer interact (dynamic decomposition).
+
+        Once some facts are settled (true with no child left to delete them,
+        or false with none left to add them), children that were tied only
+        through them are independent: the blocks left fall into parts, two
+        blocks in one part when they touch a fact that a child left may
+        still change and that is still needed (read by a child left, or left
+        for later).  Blocks are tied by nothing else
+        (precedences and private facts stay inside a block; this is only
+        tried once no hub child is left).  Parts interleave freely, so the
+        state's value is the multinomial of the parts' sizes times the
+        product of their values, each part a component state of its own
+        (with the hub facts it touches), plus the settled facts left for
+        later.  None when everything is one part.  O(blocks * facts).
+        """
+        types = comp.types
+        comp_hub = comp.hub
+        every = (1 << len(comp.hubkids)) - 1
+        keep = comp.out_dep
+        adds = dels = 0
+        touched = []
+        for t, bs in blocks:
+            typ = types[t]
+            done = bs & ((1 << typ.k) - 1)
+            touch, a, d = typ.touch(done, comp_hub)
+            touched.append(touch)
+            adds |= a
+            dels |= d
+            keep |= typ.hub_reads(done, comp_hub)
+        # Facts that may still change: true and deleted by a child left, or
+        # false and added by one.  The rest keep their value to the end.
+        live = ((adds & ~hub) | (dels & hub)) & keep
+        nb = len(blocks)
+        uf = _UnionFind(nb)
+        first: dict[int, int] = {}
+        for i, touch in enumerate(touched):
+            m = touch & live
+            while m:
+                bit = m & -m
+                m ^= bit
+                j = first.setdefault(bit, i)
+                if j != i:
+                    uf.union(j, i)
+        groups = uf.groups(range(nb))
+        if len(groups) == 1:
+            return None
+        sizes = []
+        parts: list[Key] = []
+        for group in groups:
+            part = tuple(blocks[i] for i in group)
+            touch = 0
+            size = 0
+            for i in group:
+                t, bs = blocks[i]
+                touch |= touched[i]
+                size += types[t].k - bin(bs & ((1 << types[t].k) - 1)).count("1")
+            sizes.append(size)
+            reads = comp.out_dep
+            for t, bs in part:
+                typ = types[t]
+                reads |= typ.hub_reads(bs & ((1 << typ.k) - 1), comp_hub)
+            parts.append(("C", v, cid, hub & touch & reads, every, part))
+        settled = hub & comp.out_dep & ~live
+        return {settled | comp.const_out: _multinomial(sizes)}, parts
 
     def _comp_keep(self, comp: _Component, hd: int, blocks: tuple) -> int:
         """Hub facts still needed: read by a child not done, or left for later."""
@@ -968,6 +1330,11 @@ class _Counter:
             comp.hk_pre_hub.append(mask)
         comp.hk_reads = [R[kids[i]] & (hub | inputs) for i in hubkids]
         comp.hk_clear = [self.WL[kids[i]] & hub for i in hubkids]
+        need = self.need
+        comp.hk_need = [need[kids[i]] for i in hubkids]
+        comp.hk_add = [A[kids[i]] & hub for i in hubkids]
+        comp.hk_cons = [self.consumes[kids[i]] & hub for i in hubkids]
+        comp.hk_supply = [A[kids[i]] & ~need[kids[i]] & hub for i in hubkids]
         comp.hk_pre_blocks = [{} for _ in hubkids]
         types: list[_BlockType] = []
         type_of: dict[tuple, int] = {}
@@ -985,7 +1352,15 @@ class _Counter:
                     if mask:
                         comp.hk_pre_blocks[j][t] = mask
             comp.blocks.append((t, children, priv))
+            comp.of_type.setdefault(t, []).append((children, priv))
         comp.types = types
+        # Flat search unless blocks alike with private facts carry symmetry
+        # that signatures (which name facts) would lose.
+        comp.flat = (
+            not hubkids
+            and all(c < self.n for c in kids)
+            and all(not types[t].priv or len(of) == 1 for t, of in comp.of_type.items())
+        )
 
     def _blocks(
         self, kids: list[int], kid_preds: list[int], private: int, members: list[int]
@@ -1528,6 +1903,184 @@ class _OutOfBudget(Exception):
     def __init__(self, value: Value, budget: Budget):
         self.value = value
         self.budget = budget
+
+
+def _unreachable(
+    req: Sequence[int],
+    add: Sequence[int],
+    dele: Sequence[int],
+    facts: int,
+    goal: int,
+    prec: Sequence[tuple[int, int]],
+) -> bool:
+    """Is it proved, without search, that no order of these actions is valid?
+
+    Two necessary conditions of a valid plan, whatever the model:
+
+    * **Relaxed reachability with precedences.**  Run the actions as if no
+      fact were ever deleted, each one as soon as its requires hold and
+      every action it must follow ran: the facts only grow, so an action
+      that never runs this way (or a goal fact never made true) cannot run
+      in any real order either.  This finds a required fact that nothing
+      adds, one whose every adder must come after its reader, and cycles
+      through facts and precedences.
+    * **Supply and demand.**  An action that requires a fact and deletes it
+      consumes it: between two consumers of a fact, an adder must run.  So
+      the consumers of a fact are at most its adders that do not require it
+      (one that does cannot run while it is false), plus one if it is true
+      now.
+
+    `req`, `add`, `dele` are per action (bitmasks; `dele` without the
+    action's own adds), `prec` pairs (first, then) of action indices.
+    O(n * (n + facts)) at worst; usually a few passes over the actions.
+    """
+    n = len(req)
+    preds = [0] * n
+    for a, b in prec:
+        preds[b] |= 1 << a
+    ran = 0
+    reach = facts
+    left = list(range(n))
+    while left:
+        rest = []
+        for x in left:
+            if req[x] & ~reach or preds[x] & ~ran:
+                rest.append(x)
+            else:
+                ran |= 1 << x
+                reach |= add[x]
+        if len(rest) == len(left):
+            return True
+        left = rest
+    if goal & ~reach:
+        return True
+    consumed: dict[int, int] = {}
+    for x in range(n):
+        m = req[x] & dele[x]
+        while m:
+            bit = m & -m
+            m ^= bit
+            consumed[bit] = consumed.get(bit, 0) + 1
+    for bit, uses in consumed.items():
+        supply = (1 if facts & bit else 0) + sum(
+            1 for x in range(n) if add[x] & bit and not req[x] & bit
+        )
+        if uses > supply:
+            return True
+    return False
+
+
+_Sig = tuple[tuple[int, int, int, int], ...]  # a block of a flat component (_gen_flat)
+
+
+def _without(block: _Sig, i: int) -> _Sig:
+    """The block without its action `i` (predecessor masks renumbered)."""
+    low = (1 << i) - 1
+    out = []
+    for j, (r, a, d, pm) in enumerate(block):
+        if j != i:
+            out.append((r, a, d, (pm & low) | (pm >> (i + 1) << i)))
+    return tuple(out)
+
+
+def _pieces(block: _Sig) -> list[_Sig]:
+    """The block split into the parts its precedences still tie (order kept)."""
+    k = len(block)
+    if k <= 1:
+        return [block] if k else []
+    uf = _UnionFind(k)
+    for j, (_, _, _, pm) in enumerate(block):
+        while pm:
+            low = pm & -pm
+            pm ^= low
+            uf.union(j, low.bit_length() - 1)
+    groups = uf.groups(range(k))
+    if len(groups) == 1:
+        return [block]
+    out = []
+    for group in groups:
+        pos = {j: i for i, j in enumerate(group)}
+        piece = []
+        for j in group:
+            r, a, d, pm = block[j]
+            pm2 = 0
+            while pm:
+                low = pm & -pm
+                pm ^= low
+                pm2 |= 1 << pos[low.bit_length() - 1]
+            piece.append((r, a, d, pm2))
+        out.append(tuple(piece))
+    return out
+
+
+def _flat_key(
+    v: int, cid: int, out_dep: int, f: int, blocks: Sequence[_Sig]
+) -> tuple[int, Key] | None:
+    """The canonical flat state (see :meth:`_Counter._gen_flat`) of facts `f` and `blocks`.
+
+    (settled facts left for later, key), or None when an action left
+    requires a fact that is false and that no action left adds.
+    """
+    reads = adds = dels = 0
+    for b in blocks:
+        for r, a, d, _ in b:
+            reads |= r
+            adds |= a
+            dels |= d
+    live = ((adds & ~f) | (dels & f)) & (reads | out_dep)
+    if reads & ~f & ~live:
+        return None
+    canon = []
+    for b in blocks:
+        canon.append(tuple((r & live, a & live, d & live, pm) for r, a, d, pm in b))
+    canon.sort()
+    return f & out_dep & ~live, ("P", v, cid, f & live, tuple(canon))
+
+
+def _flat_dead(f: int, blocks: tuple) -> bool:
+    """Is the flat state proved dead?  :func:`_unreachable` on its blocks."""
+    demand: dict[int, int] = {}
+    supply: dict[int, int] = {}
+    for b in blocks:
+        for r, a, d, _ in b:
+            if r & d:
+                _tally(demand, r & d, 1)
+            if a & ~r:
+                _tally(supply, a & ~r, 1)
+    for bit, uses in demand.items():
+        if uses > supply.get(bit, 0) + (1 if f & bit else 0):
+            return True
+    reach = f
+    pending = []
+    ran = []
+    last = None
+    for b in blocks:
+        if b == last:
+            continue
+        last = b
+        ran.append(0)
+        bi = len(ran) - 1
+        pending.extend((bi, j, b[j]) for j in range(len(b)))
+    while pending:
+        rest = []
+        for item in pending:
+            bi, j, (r, a, _, pm) = item
+            if pm & ~ran[bi] or r & ~reach:
+                rest.append(item)
+                continue
+            ran[bi] |= 1 << j
+            reach |= a
+        if len(rest) == len(pending):
+            return True
+        pending = rest
+    return False
+
+
+def _tally(counts: dict[int, int], mask: int, times: int) -> None:
+    while mask:
+        bit = mask & -mask
+        mask ^= bit
+        counts[bit] = counts.get(bit, 0) + times
 
 
 def _mask_value(value: Value, mask: int) -> Value:

@@ -1,0 +1,150 @@
+"""Dead-state pruning, dynamic splitting and the flat search of the structural counter.
+
+`Domain.count()` proves some domains have no valid plan without search
+(relaxed reachability with precedences, supply and demand of consumed facts),
+prunes dead states inside the search, splits a state into parts once the
+facts that tied them are settled, and counts components of actions by their
+signatures (requires, adds, deletes).  Each must keep counts exact: here
+they are compared with simulating every order of the actions, on random
+domains with and without valid plans, and `sample()`, `plans()` and
+`planner().valid_next()` are checked against the same list of valid plans.
+"""
+
+from __future__ import annotations
+
+import itertools
+import random
+import sys
+from pathlib import Path
+
+import pytest
+
+import templan
+from templan.domain import Domain
+from templan.domain.counting import _unreachable
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from bench_nomodel import broken_spec, dense_spec, free_spec  # noqa: E402
+from test_domain_counting import simulate  # noqa: E402
+
+
+def valid_plans(spec: dict) -> set[tuple[str, ...]]:
+    names = list(spec["actions"])
+    return {p for p in itertools.permutations(names) if simulate(spec, p)}
+
+
+def check_all(spec: dict) -> None:
+    """count, plans, sample and valid_next against every order of the actions."""
+    expected = valid_plans(spec)
+    domain = Domain.from_dict(spec)
+    assert domain.count() == len(expected), spec
+    assert set(domain.plans()) == expected, spec
+    if not expected:
+        with pytest.raises(templan.TemplanError):
+            domain.sample(random.Random(0))
+        return
+    rng = random.Random(1)
+    for _ in range(3):
+        assert domain.sample(rng) in expected
+    # valid_next offers exactly the actions that start a valid plan.
+    planner = Domain.from_dict(spec).planner()
+    assert set(planner.valid_next()) == {p[0] for p in expected}, spec
+    first = min(expected)
+    planner = planner.step(first[0])
+    assert set(planner.valid_next()) == {p[1] for p in expected if p[0] == first[0]}, spec
+
+
+def small_random(rng: random.Random, n: int) -> dict:
+    """A random no-model domain over a few facts, often with no valid plan."""
+    pick = rng.randrange(4)
+    if pick == 0:
+        return dense_spec(n, rng, n_facts=rng.randint(2, 4))
+    if pick == 1:
+        return broken_spec(max(n, 4), rng)
+    if pick == 2:
+        return free_spec(n, rng, n_facts=rng.randint(2, 4))
+    facts = [f"f{i}" for i in range(rng.randint(1, 3))]
+    actions: dict[str, dict] = {}
+    for i in range(n):
+        entry: dict[str, list[str]] = {}
+        if rng.random() < 0.7:
+            entry["requires"] = rng.sample(facts, 1)
+        if rng.random() < 0.5:
+            entry["adds"] = rng.sample(facts, 1)
+        if rng.random() < 0.6:
+            entry["deletes"] = rng.sample(facts, 1)
+        if i and rng.random() < 0.3:
+            entry["after"] = [f"a{rng.randrange(i)}"]
+        actions[f"a{i}"] = entry
+    spec: dict = {"initial": rng.sample(facts, rng.randint(0, len(facts))), "actions": actions}
+    if rng.random() < 0.3:
+        spec["goal"] = rng.sample(facts, 1)
+    return spec
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_counts_and_walks_match_every_order(seed: int) -> None:
+    rng = random.Random(seed)
+    check_all(small_random(rng, rng.randint(3, 7)))
+
+
+def test_many_small_domains_count_exactly() -> None:
+    rng = random.Random(2026)
+    zeros = 0
+    for _ in range(150):
+        spec = small_random(rng, rng.randint(2, 7))
+        expected = len(valid_plans(spec))
+        zeros += expected == 0
+        assert Domain.from_dict(spec).count() == expected, spec
+    assert zeros >= 20  # domains with no valid plan were drawn too
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_flat_search_equals_plain_search_at_twelve_actions(seed: int) -> None:
+    # Too many orders to list: the plain memoised search over (actions done,
+    # facts) is the reference.
+    spec = dense_spec(12, random.Random(seed), n_facts=4)
+    domain = Domain.from_dict(spec)
+    assert domain.count() == domain._engine().search_count()
+
+
+def test_no_plan_is_proved_without_search() -> None:
+    for seed in range(6):
+        domain = Domain.from_dict(broken_spec(80, random.Random(seed)))
+        assert domain.count(max_states=1) == 0  # no state needed
+        assert list(domain.plans(max_states=1)) == []
+
+
+def test_unreachable_conditions() -> None:
+    f, g = 1, 2
+    # b requires f; nothing adds it.
+    assert _unreachable([0, f], [0, 0], [0, 0], 0, 0, [])
+    # b requires f; its only adder a must come after b.
+    assert _unreachable([0, f], [f, 0], [0, 0], 0, 0, [(1, 0)])
+    assert not _unreachable([0, f], [f, 0], [0, 0], 0, 0, [(0, 1)])
+    # Two consumers of f (require and delete it), f true, no adder: only one can run.
+    assert _unreachable([f, f], [0, 0], [f, f], f, 0, [])
+    # ... an adder that does not need f makes room for the second one.
+    assert not _unreachable([f, f, 0], [0, 0, f], [f, f, 0], f, 0, [])
+    # ... an adder that needs f cannot run once f is gone.
+    assert _unreachable([f, f, f | g], [0, 0, f], [f, f, 0], f | g, 0, [])
+    # The goal needs a fact nothing makes true.
+    assert _unreachable([0], [0], [0], 0, g, [])
+    # A cycle through a fact and a precedence: a needs f from b, b after a.
+    assert _unreachable([f, 0], [0, f], [0, 0], 0, 0, [(0, 1)])
+
+
+def test_settled_facts_split_a_state_into_parts() -> None:
+    # `open` starts false and only `unlock` adds it; nothing deletes it, so once
+    # it is true every reader is free: 1 * 6! orders of the readers, times the
+    # interleavings, and a reader of it cannot start first.
+    actions = {"unlock": {"adds": ["open"]}}
+    for i in range(6):
+        actions[f"use{i}"] = {"requires": ["open", "hand"], "deletes": ["hand"]}
+        actions[f"free{i}"] = {"adds": ["hand"], "requires": ["open"]}
+    spec = {"initial": ["hand"], "actions": actions}
+    domain = Domain.from_dict(spec)
+    assert domain.count() == domain._engine().search_count()
+    assert domain.planner().valid_next() == ("unlock",)
