@@ -1,6 +1,7 @@
 """Counting domains with no model: many actions interacting through facts.
 
     python benchmarks/bench_nomodel.py [--quick] [--old PATH] [--max-states N] [--max-seconds S]
+        [--sizes 20,30,...] [--seeds K] [--family random,dense,broken,free]
 
 Domains with no demonstrations and no ``model`` (one u-group over every
 action), 20-100 actions, counted by ``Domain.count()`` under the CLI's
@@ -122,11 +123,14 @@ def free_spec(n: int, rng: random.Random, *, n_facts: int = 8) -> dict[str, Any]
     return {"name": f"free_{n}", "initial": rng.sample(facts, n_facts // 2), "actions": actions}
 
 
-def family_specs(quick: bool = False) -> list[tuple[str, int, int, dict[str, Any]]]:
+def family_specs(
+    quick: bool = False, sizes: list[int] | None = None, n_seeds: int | None = None
+) -> list[tuple[str, int, int, dict[str, Any]]]:
     """(family, n, seed, spec) for every domain of the benchmark."""
     out = []
-    sizes = [20, 30, 40, 50, 60, 70, 80, 100] if not quick else [30, 60, 100]
-    seeds = range(3) if not quick else range(1)
+    if sizes is None:
+        sizes = [20, 30, 40, 50, 60, 70, 80, 100] if not quick else [30, 60, 100]
+    seeds = range(n_seeds if n_seeds is not None else 1 if quick else 3)
     for n in sizes:
         for seed in seeds:
             rng = random.Random(1000 * n + seed)
@@ -194,8 +198,12 @@ def main() -> None:
         )
     rows = []
     tally: dict[str, list[float]] = {}
-    for family, n, seed, spec in family_specs(quick):
-        if only and family != only:
+    sizes_opt = opt("--sizes", None)
+    sizes = None if sizes_opt is None else [int(x) for x in sizes_opt.split(",")]
+    seeds_opt = opt("--seeds", None)
+    n_seeds = None if seeds_opt is None else int(seeds_opt)
+    for family, n, seed, spec in family_specs(quick, sizes, n_seeds):
+        if only and family not in only.split(","):
             continue
         new = count_one(spec, max_states, max_seconds)
         line = f"{family:7s} n={n:3d} seed={seed}  new {new['status']:6s} {new['cpu']:7.2f}s"
