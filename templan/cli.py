@@ -864,7 +864,8 @@ def _learn_streaming(
             if kind == "text" and _looks_like_a_model(record.demo):
                 local = DemoError(
                     "this looks like a model (JSON or bracket notation), not demonstrations: "
-                    f"`templan learn` reads demos, one a line; `templan show {label}` "
+                    f"`templan learn` reads demos, one a line; "
+                    f"`templan show {'-' if label == '<stdin>' else label}` "
                     "(and count, check, next, ...) reads a model",
                     demo=0,
                 )

@@ -116,10 +116,20 @@ def from_json(text: str | bytes) -> TEM:
     if not isinstance(text, (str, bytes, bytearray)):
         raise ModelFormatError(f"expected JSON text, got {type(text).__name__}")
     try:
-        data = json.loads(text, parse_int=_parse_int)
+        data = json.loads(text, parse_int=_parse_int, object_pairs_hook=_unique_keys)
     except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as err:
         raise ModelFormatError(f"not valid JSON: {err}") from None
     return from_dict(data)
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object; a key given twice is a ModelFormatError (json keeps the last)."""
+    data = dict(pairs)
+    if len(data) < len(pairs):
+        seen: set[str] = set()
+        twice = next(k for k, _ in pairs if k in seen or seen.add(k))  # type: ignore[func-returns-value]
+        raise ModelFormatError(f"the key {shorten(twice)!r} is given twice")
+    return data
 
 
 def _parse_int(text: str) -> int:

@@ -434,3 +434,18 @@ def test_examples_copy_to_an_empty_name_or_a_file_is_refused(
     assert result.exit_code == 2 and message in result.stderr
     assert len(result.stderr.splitlines()) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]
+
+
+def test_learn_of_a_model_on_stdin_names_dash() -> None:
+    result = run("learn", "-", input='{"format": "templan.tem", "model": "<a b>"}\n')
+    assert "`templan show -`" in result.stderr
+
+
+def test_json_model_with_a_key_twice_is_refused() -> None:
+    """json.loads keeps the last of two equal keys: n_demos 1 then 2 read as 2."""
+    from templan import TEM, ModelFormatError
+
+    text = '{"format": "templan.tem", "version": 1, "actions": ["a", "b"], "model": "<a b>", '
+    with pytest.raises(ModelFormatError, match="the key 'n_demos' is given twice"):
+        TEM.from_json(text + '"n_demos": 1, "n_demos": 2}')
+    assert TEM.from_json(text + '"n_demos": 2}').n_demos == 2
