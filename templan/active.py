@@ -387,25 +387,40 @@ def _cuttings(L: int, log_z: float) -> Iterator[tuple[float, tuple[int, ...]]]:
     costs ``L * C1 + DELTA_A * j + DELTA_B * t + log Z_L``; classes (j, t) are
     taken cheapest first, lazily.
     """
-    heap: list[tuple[float, int, int]] = [(0.0, 0, 0)]
     base = L * _C1 + log_z
+    for extra, j, t in _cutting_classes(L):
+        key = base + extra
+        for multi in _partitions(t, j):
+            for order in _arrangements(multi + [1] * (L - t)):
+                yield key, _cuts_of(order)
+
+
+def _cutting_classes(L: int) -> Iterator[tuple[float, int, int]]:
+    """The classes ``(extra, j, t)`` of cuttings of a run of L children, cheapest first.
+
+    A class is j blocks of more than one child, t children in them, at the
+    extra cost ``DELTA_A * j + DELTA_B * t``; a single block is no cutting
+    and is left out.  Lazy, O(log L) per class.
+    """
+    heap: list[tuple[float, int, int]] = [(0.0, 0, 0)]
     while heap:
         extra, j, t = heapq.heappop(heap)
         if t == 2 * j and 2 * (j + 1) <= L:
             heapq.heappush(heap, (_DELTA_A * (j + 1) + _DELTA_B * 2 * (j + 1), j + 1, 2 * (j + 1)))
         if j >= 1 and t + 1 <= L:
             heapq.heappush(heap, (_DELTA_A * j + _DELTA_B * (t + 1), j, t + 1))
-        if j + L - t < 2:
-            continue  # a single block is no cutting
-        key = base + extra
-        for multi in _partitions(t, j):
-            for order in _arrangements(multi + [1] * (L - t)):
-                cuts = []
-                at = 0
-                for size in order[:-1]:
-                    at += size
-                    cuts.append(at)
-                yield key, tuple(cuts)
+        if j + L - t >= 2:
+            yield extra, j, t
+
+
+def _cuts_of(order: Sequence[int]) -> tuple[int, ...]:
+    """The offsets where the blocks of sizes `order` start, the first left out."""
+    cuts = []
+    at = 0
+    for size in order[:-1]:
+        at += size
+        cuts.append(at)
+    return tuple(cuts)
 
 
 def _s_group_candidates(v: int, k: int) -> Iterator[tuple[float, _Candidate]]:
@@ -858,25 +873,12 @@ def _allowed_run_cuttings(
     O(L) memory.  Yields ``(order, cuts)``, `order` the tuple the group's
     stream sorts by: key, run length, class, partition, block sizes, start.
     """
-    heap: list[tuple[float, int, int]] = [(0.0, 0, 0)]
-    while heap:
-        extra, j, t = heapq.heappop(heap)
-        if t == 2 * j and 2 * (j + 1) <= L:
-            heapq.heappush(heap, (_DELTA_A * (j + 1) + _DELTA_B * 2 * (j + 1), j + 1, 2 * (j + 1)))
-        if j >= 1 and t + 1 <= L:
-            heapq.heappush(heap, (_DELTA_A * j + _DELTA_B * (t + 1), j, t + 1))
-        if j + L - t < 2:
-            continue  # a single block is no cutting
+    for extra, j, t in _cutting_classes(L):
         key = base + extra
         for multi in _partitions(t, j):
             part = tuple(-x for x in multi)
             for order in _free_arrangements(multi + [1] * (L - t), bad):
-                cuts = []
-                at = 0
-                for size in order[:-1]:
-                    at += size
-                    cuts.append(at)
-                yield (key, L, j, t, part, order, a), tuple(cuts)
+                yield (key, L, j, t, part, order, a), _cuts_of(order)
 
 
 def _allowed_candidates(
