@@ -132,6 +132,17 @@ class _UnionFind:
         if ra != rb:
             self.parent[max(ra, rb)] = min(ra, rb)
 
+    def join_sharing(self, masks: Sequence[int]) -> None:
+        """Join every two items whose `masks` (bit sets, one per item) share a bit."""
+        first: dict[int, int] = {}
+        for i, m in enumerate(masks):
+            while m:
+                bit = m & -m
+                m ^= bit
+                j = first.setdefault(bit, i)
+                if j != i:
+                    self.union(j, i)
+
     def groups(self, items: Sequence[int]) -> list[list[int]]:
         by_root: dict[int, list[int]] = {}
         for i in items:
@@ -943,15 +954,7 @@ class _Counter:
                     t |= r | a | d
                 touched.append(t)
             uf = _UnionFind(nb)
-            first: dict[int, int] = {}
-            for i, t in enumerate(touched):
-                m = t
-                while m:
-                    bit = m & -m
-                    m ^= bit
-                    j = first.setdefault(bit, i)
-                    if j != i:
-                        uf.union(j, i)
+            uf.join_sharing(touched)
             groups = uf.groups(range(nb))
             if len(groups) > 1:
                 sizes = []
@@ -1120,15 +1123,7 @@ class _Counter:
         live = ((adds & ~hub) | (dels & hub)) & keep
         nb = len(blocks)
         uf = _UnionFind(nb)
-        first: dict[int, int] = {}
-        for i, touch in enumerate(touched):
-            m = touch & live
-            while m:
-                bit = m & -m
-                m ^= bit
-                j = first.setdefault(bit, i)
-                if j != i:
-                    uf.union(j, i)
+        uf.join_sharing([touch & live for touch in touched])
         groups = uf.groups(range(nb))
         if len(groups) == 1:
             return None
