@@ -47,6 +47,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from random_domains import (
+    add_witness_precedences,
     kitting_spec,
     pick_place_spec,
     random_state_spec,
@@ -68,14 +69,7 @@ def precedence_spec(model: templan.TEM, k: int, rng: random.Random) -> dict:
     """k random precedences, all satisfied by one random plan of `model`."""
     witness = model.sample(rng)
     actions: dict[str, dict] = {a: {} for a in model.actions}
-    n = len(witness)
-    added = 0
-    while added < k:
-        i, j = sorted(rng.sample(range(n), 2))
-        after = actions[witness[j]].setdefault("after", [])
-        if witness[i] not in after:
-            after.append(witness[i])
-            added += 1
+    add_witness_precedences(actions, witness, k, rng)
     return {"name": "bench", "actions": actions, "model": model}
 
 

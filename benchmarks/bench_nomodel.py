@@ -38,7 +38,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from random_domains import random_state_spec
+from random_domains import add_witness_precedences, random_state_spec
 
 __all__ = ["dense_spec", "broken_spec", "free_spec", "family_specs"]
 
@@ -69,13 +69,7 @@ def dense_spec(n: int, rng: random.Random, *, n_facts: int = 6) -> dict[str, Any
         current = (current - set(entry.get("deletes", ()))) | set(entry.get("adds", ()))
         actions[a] = entry
     k = n // 4
-    added = 0
-    while added < k:
-        i, j = sorted(rng.sample(range(n), 2))
-        after = actions[witness[j]].setdefault("after", [])
-        if witness[i] not in after:
-            after.append(witness[i])
-            added += 1
+    add_witness_precedences(actions, witness, k, rng)
     return {"name": f"dense_{n}", "initial": initial, "actions": actions}
 
 

@@ -29,7 +29,12 @@ from templan.domain import Domain
 
 from random_models import random_tem
 
-__all__ = ["pick_place_domain", "kitting_without_demos", "random_state_domain"]
+__all__ = [
+    "add_witness_precedences",
+    "kitting_without_demos",
+    "pick_place_domain",
+    "random_state_domain",
+]
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -91,13 +96,7 @@ def random_state_spec(
         current = (current - set(entry.get("deletes", ()))) | set(entry.get("adds", ()))
         actions[a] = entry
     k = n // 6 if n_prec is None else n_prec
-    added = 0
-    while added < k:
-        i, j = sorted(rng.sample(range(n), 2))
-        after = actions[witness[j]].setdefault("after", [])
-        if witness[i] not in after:
-            after.append(witness[i])
-            added += 1
+    add_witness_precedences(actions, witness, k, rng)
     spec: dict[str, Any] = {"name": f"random_{n}", "initial": initial, "actions": actions}
     if model:
         spec["model"] = str(tem)
@@ -106,3 +105,21 @@ def random_state_spec(
 
 def random_state_domain(n: int, rng: random.Random, **options: Any) -> Domain:
     return Domain.from_dict(random_state_spec(n, rng, **options))
+
+
+def add_witness_precedences(
+    actions: dict[str, dict[str, Any]], witness: list[str], k: int, rng: random.Random
+) -> None:
+    """Add k distinct random precedences ``b after a`` with a before b in `witness`.
+
+    The plan `witness` keeps them all, so they never leave the domain
+    without a valid plan.  Needs ``k <= n (n - 1) / 2`` for n actions.
+    """
+    n = len(witness)
+    added = 0
+    while added < k:
+        i, j = sorted(rng.sample(range(n), 2))
+        after = actions[witness[j]].setdefault("after", [])
+        if witness[i] not in after:
+            after.append(witness[i])
+            added += 1
