@@ -1125,6 +1125,20 @@ def test_forced_pairs_decide_cuttings_as_the_order_check_does() -> None:
     assert seen[True] > 500 and seen[False] > 500
 
 
+def _covers(model: TEM, tree) -> list[tuple[tuple, TEM]]:
+    """Each candidate of `tree` (the tree of `model`) with its cover: `model` grown by the
+    candidate's witness plan."""
+    from templan.active import _candidates, _witness
+
+    n = tree.n
+    covers = []
+    for cand in _candidates(tree):
+        cover = model.copy()
+        cover.add(tuple(tree.names[i] for i in _witness(tree, tree, cand).order(n)))
+        covers.append((cand, cover))
+    return covers
+
+
 @pytest.mark.parametrize("seed", range(2))
 def test_above_a_surely_hidden_cutting_every_valid_plan_lies_in_a_cover_of_the_model(
     seed: int,
@@ -1159,11 +1173,7 @@ def test_above_a_surely_hidden_cutting_every_valid_plan_lies_in_a_cover_of_the_m
                 at[index[a]] = k
             return all(at[x] < at[y] for x, y in pairs)
 
-        covers = []
-        for cand in _candidates(tree):
-            cover = model.copy()
-            cover.add(tuple(tree.names[i] for i in _witness(tree, tree, cand).order(n)))
-            covers.append((cand, cover))
+        covers = _covers(model, tree)
         known = {cover.notation() for _, cover in covers}
         for cand, cover in covers:
             if cand[0] != "A" or not _ForcedPairs(tree, cand[1], need).separates(*cand[2:]):
@@ -1246,11 +1256,7 @@ def test_cuttings_the_facts_surely_hide_need_no_last_step(seed: int) -> None:
         domain, sim = _random_fact_domain(rng, model)
         need = _precedences(domain, tree)
         masks = _FactMasks(domain, tree, need)
-        covers = []
-        for cand in _candidates(tree):
-            cover = model.copy()
-            cover.add(tuple(tree.names[i] for i in _witness(tree, tree, cand).order(n)))
-            covers.append((cand, cover))
+        covers = _covers(model, tree)
         known = {cover.notation() for _, cover in covers}
         every = list(itertools.permutations(tree.names))
         for cand, cover in covers:
