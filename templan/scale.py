@@ -131,6 +131,11 @@ def _expand_paths(source: str | os.PathLike[str] | Iterable[str | os.PathLike[st
             if not matches:
                 raise FileNotFoundError(f"no file matches {text!r}")
             paths.extend(matches)
+        elif os.path.isdir(text):
+            raise IsADirectoryError(
+                21, f"is a folder, not a log file (give the files, or a pattern such as "
+                f"{os.path.join(text, '*.xes')!r})", text
+            )
         elif not os.path.isfile(text):
             raise FileNotFoundError(f"no such log file: {text!r}")
         else:

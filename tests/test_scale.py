@@ -453,6 +453,9 @@ def test_log_errors(tmp_path: Path) -> None:
     good.write_text("case:concept:name,concept:name\nc1,a\nc1,b\nc2,b\nc2,a\n")
     with pytest.raises(FileNotFoundError, match="no such log file"):
         learn_dask(str(tmp_path / "missing.csv"), scheduler=SYNC)
+    # A folder is not a missing file: say what it is and how to give its files.
+    with pytest.raises(IsADirectoryError, match=r"is a folder, not a log file.*\*\.xes"):
+        check_log(parse("<a b>"), [str(tmp_path)])
     with pytest.raises(FileNotFoundError, match="no file matches"):
         list(read_log(str(tmp_path / "*.parquet")))
     with pytest.raises(DemoError, match=r"good\.csv: no case id column 'id'.*case=\.\.\."):
