@@ -105,6 +105,20 @@ def _product(a: Value, b: Value) -> Value:
     return out
 
 
+def _parts_value(result: Value, keys: Sequence[Key]) -> _Gen:
+    """`result` times the values of the independent parts `keys`, asked one by one.
+
+    A part with no valid order makes the whole zero, and the parts after it
+    are not asked.
+    """
+    for key in keys:
+        value = yield key
+        if not value:
+            return {}
+        result = _product(result, value)
+    return result
+
+
 def _multinomial(sizes: Sequence[int]) -> int:
     total = 0
     value = 1
@@ -777,12 +791,7 @@ class _Counter:
             split = self._split(v, cid, comp, hub, blocks)
             if split is not None:
                 result, parts = split
-                for key in parts:
-                    value = yield key
-                    if not value:
-                        return {}
-                    result = _product(result, value)
-                return result
+                return (yield from _parts_value(result, parts))
         types = comp.types
         transfer = self._transfer
         comp_hub = comp.hub
@@ -967,13 +976,7 @@ class _Counter:
                         size += len(blocks[i])
                     sizes.append(size)
                     keys.append(("P", v, cid, f & t, tuple(blocks[i] for i in group)))
-                result: Value = {0: _multinomial(sizes)}
-                for key in keys:
-                    value = yield key
-                    if not value:
-                        return {}
-                    result = _product(result, value)
-                return result
+                return (yield from _parts_value({0: _multinomial(sizes)}, keys))
         acc: Value = {}
         i = 0
         while i < nb:
