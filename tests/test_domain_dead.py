@@ -8,6 +8,11 @@ signatures (requires, adds, deletes).  Each must keep counts exact: here
 they are compared with simulating every order of the actions, on random
 domains with and without valid plans, and `sample()`, `plans()` and
 `planner().valid_next()` are checked against the same list of valid plans.
+
+A component's search switches that machinery on only after
+``_PRUNE_AFTER`` states of the plain block search, so the small domains
+here are checked with it on from the first state (0), switched on in the
+middle of the search (2) and at the default.
 """
 
 from __future__ import annotations
@@ -20,14 +25,23 @@ from pathlib import Path
 import pytest
 
 import templan
-from templan.domain import Domain
+from templan.domain import Domain, counting
 from templan.domain.counting import _unreachable
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_nomodel import broken_spec, dense_spec, free_spec  # noqa: E402
-from test_domain_counting import simulate  # noqa: E402
+from test_domain_counting import brute_count, random_domain, simulate  # noqa: E402
+
+DEFAULT_PRUNE_AFTER = counting._PRUNE_AFTER
+
+
+@pytest.fixture(params=[0, 2, DEFAULT_PRUNE_AFTER], ids=lambda p: f"prune_after={p}")
+def prune_after(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> int:
+    """When a component's search switches dead states, splitting and the flat search on."""
+    monkeypatch.setattr(counting, "_PRUNE_AFTER", request.param)
+    return request.param
 
 
 def valid_plans(spec: dict) -> set[tuple[str, ...]]:
@@ -85,12 +99,45 @@ def small_random(rng: random.Random, n: int) -> dict:
 
 
 @pytest.mark.parametrize("seed", range(60))
-def test_counts_and_walks_match_every_order(seed: int) -> None:
+def test_counts_and_walks_match_every_order(seed: int, prune_after: int) -> None:
     rng = random.Random(seed)
     check_all(small_random(rng, rng.randint(3, 7)))
 
 
-def test_many_small_domains_count_exactly() -> None:
+@pytest.mark.parametrize("seed", range(20))
+def test_model_domains_match_brute_force_whenever_pruning_starts(
+    seed: int, prune_after: int
+) -> None:
+    # Random models (and some domains without one) with STRIPS conditions:
+    # the block search with dead states and splitting, from any state on.
+    rng = random.Random(500 + seed)
+    for _ in range(12):
+        spec = random_domain(rng, rng.randint(2, 8))
+        try:
+            domain = Domain.from_dict(spec)
+        except templan.DomainError:
+            continue
+        expected = brute_count(spec)
+        assert domain.count() == expected, spec
+        if expected:
+            plan = domain.sample(random.Random(seed))
+            assert simulate(spec, plan), spec
+            assert len(set(domain.plans())) == expected, spec
+
+
+def test_model_domains_keep_the_plain_block_search() -> None:
+    # robot_kitting without demonstrations: its one big component takes a few
+    # hundred states of the block search, too few for the flat search to be
+    # switched on (it cost 2.4x the time there, for the same states).
+    from random_domains import kitting_spec
+
+    domain = Domain.from_dict(kitting_spec())
+    assert domain.count() == 6_028_296_649_145_971_200_000
+    tags = {key[0] for key in domain._engine().counter.memo}
+    assert "P" not in tags and "C" in tags
+
+
+def test_many_small_domains_count_exactly(prune_after: int) -> None:
     rng = random.Random(2026)
     zeros = 0
     for _ in range(150):
@@ -102,12 +149,14 @@ def test_many_small_domains_count_exactly() -> None:
 
 
 @pytest.mark.parametrize("seed", range(8))
-def test_flat_search_equals_plain_search_at_twelve_actions(seed: int) -> None:
+def test_flat_search_equals_plain_search_at_twelve_actions(seed: int, prune_after: int) -> None:
     # Too many orders to list: the plain memoised search over (actions done,
     # facts) is the reference.
     spec = dense_spec(12, random.Random(seed), n_facts=4)
     domain = Domain.from_dict(spec)
     assert domain.count() == domain._engine().search_count()
+    if prune_after == 0:  # the flat search ran
+        assert any(key[0] == "P" for key in domain._engine().counter.memo)
 
 
 def test_no_plan_is_proved_without_search() -> None:
@@ -136,7 +185,7 @@ def test_unreachable_conditions() -> None:
     assert _unreachable([f, 0], [0, f], [0, 0], 0, 0, [(0, 1)])
 
 
-def test_settled_facts_split_a_state_into_parts() -> None:
+def test_settled_facts_split_a_state_into_parts(prune_after: int) -> None:
     # `open` starts false and only `unlock` adds it; nothing deletes it, so once
     # it is true every reader is free: 1 * 6! orders of the readers, times the
     # interleavings, and a reader of it cannot start first.

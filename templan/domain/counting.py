@@ -39,6 +39,12 @@ by the structure instead, with three ideas:
    that starts false and that one action makes true for good is read as a
    precedence, so neither hides the symmetry.
 
+A search that grows past a few hundred states (:data:`_PRUNE_AFTER`; a
+domain with no model, every order allowed) then also proves states dead
+(relaxed reachability, supply and demand), splits a state into parts once
+the facts tying them are settled, and searches components of single
+actions on their signatures (:meth:`_Counter._gen_flat`).
+
 Every search state is one generator frame on an explicit stack (no
 recursion on the depth of the model); values are memoised by state, so
 :meth:`_Counter.completions` (the number of valid completions of a
@@ -58,7 +64,7 @@ from __future__ import annotations
 
 import math
 import random
-from bisect import bisect_left
+from bisect import bisect_left, insort
 from collections.abc import Generator, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -86,6 +92,14 @@ _UNIQUE = -1
 #: u-groups with more children than this, under precedences, are counted by the
 #: block search rather than as linear extensions (which have no symmetry).
 _BIG_U = 12
+#: A component's block search runs plain for this many states, then with
+#: dead-state pruning, dynamic splitting and the flat search switched on
+#: (they cost more per state and only pay in large searches).
+_PRUNE_AFTER = 1000
+#: Components of at most this many children skip the choice of hub facts
+#: (every fact the search follows is a hub fact): their search is small
+#: whatever the choice, and trying the choices cost more than it.
+_SMALL_COMPONENT = 6
 
 
 def _accumulate(acc: Value, value: Value, times: int) -> None:
@@ -277,6 +291,8 @@ class _Component:
     __slots__ = (
         "blocks",
         "const_out",
+        "estimate",
+        "expanded",
         "flat",
         "hk_add",
         "hk_clear",
@@ -310,6 +326,10 @@ class _Component:
         #: Every child a leaf, no hub children: the state search runs on
         #: action signatures instead (_Counter._gen_flat).
         self.flat = False
+        self.estimate = 0.0
+        #: States of the component expanded by the plain block search so far
+        #: (see _PRUNE_AFTER).
+        self.expanded = 0
         self.of_type: dict[int, list[tuple[list[int], list[int]]]] = {}  # type -> blocks
         #: Hub children: ordered by precedences with many blocks alike (a final
         #: step after every part), kept out of the blocks so that those stay
@@ -609,6 +629,8 @@ class _Counter:
         self._pc: dict[int, int] = {}
         self.budget: Budget | None = None  # the budget of the current question
         self.memo: dict[Key, Value] = {}
+        self.prune_after = _PRUNE_AFTER
+        self._flat = _FlatStore()  # the blocks of the flat searches
         self._uinfo: dict[int, _UInfo] = {}
         self._seq_masks: dict[tuple[int, int], list[int]] = {}
         self._sig: list[int] | None = None
@@ -777,17 +799,33 @@ class _Counter:
         return result
 
     def _gen_comp(self, v: int, cid: int, hub: int, hd: int, blocks: tuple) -> _Gen:
-        """A component of u-group `v` from the state (hub facts, hub children done, blocks)."""
+        """A component of u-group `v` from the state (hub facts, hub children done, blocks).
+
+        The first ``prune_after`` states of a component (:data:`_PRUNE_AFTER`)
+        are expanded by the plain block search.  From then on, a flat
+        component goes to the flat search (:meth:`_gen_flat`), and a state is
+        first tested dead (:meth:`_dead`) and split into parts
+        (:meth:`_split`): that costs more per state and pays only in large
+        searches, so a search that ends within the first states (a model's
+        groups, robot_kitting's gripper and parts) never pays it, and one
+        that does not pays it on all but those few states.  Either way the
+        value is the same.
+        """
         comp = self._u_info(v).comps[cid]
         hubkids = comp.hubkids
         every = (1 << len(hubkids)) - 1
         if not blocks and hd == every:
             return {(hub & comp.out_dep) | comp.const_out: 1}
-        if comp.flat:
+        if comp.expanded < self.prune_after:
+            comp.expanded += 1
+            prune = False
+        else:
+            prune = True
+        if prune and comp.flat:
             return (yield from self._enter_flat(v, comp, hub, blocks))
-        if self._dead(comp, hub, hd, blocks):
+        if prune and self._dead(comp, hub, hd, blocks):
             return {}
-        if hd == every and len(blocks) > 1:
+        if prune and hd == every and len(blocks) > 1:
             split = self._split(v, cid, comp, hub, blocks)
             if split is not None:
                 result, parts = split
@@ -921,7 +959,7 @@ class _Counter:
                     pm |= 1 << pos[low.bit_length() - 1]
                 block.append((R[c] & mask, A[c] & mask, D[c] & mask, pm))
             raw.extend(_pieces(block))
-        got = _flat_key(v, comp.id, comp.out_dep, facts, raw)
+        got = self._flat.key(v, comp.id, comp.out_dep, facts, raw)
         if got is None:
             return {}
         settled, key = got
@@ -937,7 +975,9 @@ class _Counter:
         state is the facts that may still change and the multiset of blocks
         left, a block being the signatures of actions still tied by
         precedences (a tuple of (requires, adds, deletes, predecessors in the
-        tuple)).  Each state is canonical (:func:`_flat_key`): a fact that
+        tuple), named by its id in the counter's :class:`_FlatStore`, so
+        `blocks` is a sorted tuple of ids).  Each state is canonical
+        (:meth:`_FlatStore.key`): a fact that
         can no longer change (true with no deleter left, or false with no
         adder left) is dropped from the state and from every signature, so
         actions that differed only in settled facts become alike and merge;
@@ -952,50 +992,96 @@ class _Counter:
         """
         comp = self._u_info(v).comps[cid]
         out_dep = comp.out_dep
-        if _flat_dead(f, blocks):
+        store = self._flat
+        info_of = store.info
+        infos = [info_of(i) for i in blocks]
+        if _flat_dead(f, infos):
             return {}
         nb = len(blocks)
         if nb > 1:
-            touched = []
-            for b in blocks:
-                t = 0
-                for r, a, d, _ in b:
-                    t |= r | a | d
-                touched.append(t)
-            uf = _UnionFind(nb)
-            uf.join_sharing(touched)
-            groups = uf.groups(range(nb))
-            if len(groups) > 1:
+            groups = _parts([info.t for info in infos])
+            if groups is not None:
                 sizes = []
                 keys = []
                 for group in groups:
                     t = 0
                     size = 0
                     for i in group:
-                        t |= touched[i]
-                        size += len(blocks[i])
+                        t |= infos[i].t
+                        size += infos[i].k
                     sizes.append(size)
                     keys.append(("P", v, cid, f & t, tuple(blocks[i] for i in group)))
                 return (yield from _parts_value({0: _multinomial(sizes)}, keys))
+        # ORs of the requires, adds and deletes of the blocks before and after
+        # each position, so that a successor's live facts cost O(its block).
+        before = [(0, 0, 0)] * (nb + 1)
+        r0 = a0 = d0 = 0
+        for j in range(nb):
+            info = infos[j]
+            r0 |= info.r
+            a0 |= info.a
+            d0 |= info.d
+            before[j + 1] = (r0, a0, d0)
+        after = [(0, 0, 0)] * (nb + 1)
+        r0 = a0 = d0 = 0
+        for j in range(nb - 1, -1, -1):
+            info = infos[j]
+            r0 |= info.r
+            a0 |= info.a
+            d0 |= info.d
+            after[j] = (r0, a0, d0)
+        # The signatures are restricted to the live facts of this state already.
+        r0, a0, d0 = before[nb]
+        live = ((a0 & ~f) | (d0 & f)) & (r0 | out_dep)
+        memo = self.memo
         acc: Value = {}
         i = 0
         while i < nb:
             b = blocks[i]
+            info = infos[i]
             m = 1
             while i + m < nb and blocks[i + m] == b:
                 m += 1
             rest = blocks[:i] + blocks[i + 1 :]
-            for ci, (r, a, d, pm) in enumerate(b):
-                if pm or r & ~f:
+            br, ba, bd = before[i]
+            ar, aa, ad = after[i + m]
+            if m > 1:  # the other copies of this block stay
+                br |= info.r
+                ba |= info.a
+                bd |= info.d
+            rest_r, rest_a, rest_d = br | ar, ba | aa, bd | ad
+            for r, a, d, pieces, rr, ra, rd in info.moves:
+                if r & ~f:
                     continue
                 f2 = (f & ~d) | a
-                got = _flat_key(v, cid, out_dep, f2, [*rest, *_pieces(_without(b, ci))])
-                if got is None:
-                    continue
-                settled, key = got
-                value = (yield key) if key[4] else {key[3] & out_dep: 1}
+                r2 = rest_r | rr
+                a2 = rest_a | ra
+                d2 = rest_d | rd
+                # Facts that may still change; the others are settled.
+                live2 = ((a2 & ~f2) | (d2 & f2)) & (r2 | out_dep)
+                if r2 & ~f2 & ~live2:
+                    continue  # an action left requires a fact false for good
+                if not rest and not pieces:
+                    value: Value = {f2 & out_dep: 1}
+                else:
+                    if live2 == live:
+                        if pieces:
+                            merged = list(rest)
+                            for piece in pieces:
+                                insort(merged, piece)
+                            blocks2 = tuple(merged)
+                        else:
+                            blocks2 = rest
+                    else:
+                        masked = store.masked
+                        blocks2 = tuple(sorted([masked(j, live2) for j in (*rest, *pieces)]))
+                    key = ("P", v, cid, f2 & live2, blocks2)
+                    got = memo.get(key)
+                    value = (yield key) if got is None else got
+                    settled = f2 & out_dep & ~live2
+                    if settled:
+                        value = {o | settled: c for o, c in value.items()}
                 for o, c in value.items():
-                    o |= settled
                     acc[o] = acc.get(o, 0) + c * m
             i += m
         return acc
@@ -1307,6 +1393,8 @@ class _Counter:
             for _, bit in degree:
                 hub |= bit
                 candidates.append(hub)
+            if len(kids) <= _SMALL_COMPONENT:
+                candidates = candidates[-1:]
             for hub in candidates:
                 private = tracked & ~hub
                 blocks = self._blocks(kids, kid_preds, private, members)
@@ -1315,7 +1403,7 @@ class _Counter:
                 if best is None or score < best[0]:
                     best = (score, hub, typed, hubkids)
         assert best is not None
-        _, hub, typed, hubkids = best
+        comp.estimate, hub, typed, hubkids = best
         comp.hub = hub | inputs
         comp.hubkids = [kids[i] for i in hubkids]
         hbit = {i: 1 << j for j, i in enumerate(hubkids)}
@@ -2011,40 +2099,155 @@ def _pieces(block: _Sig) -> list[_Sig]:
     return out
 
 
-def _flat_key(
-    v: int, cid: int, out_dep: int, f: int, blocks: Sequence[_Sig]
-) -> tuple[int, Key] | None:
-    """The canonical flat state (see :meth:`_Counter._gen_flat`) of facts `f` and `blocks`.
+class _FlatBlock:
+    """What the flat search reads of one block of signatures (internal).
 
-    (settled facts left for later, key), or None when an action left
-    requires a fact that is false and that no action left adds.
+    ORs of its actions' requires (`r`), adds (`a`), deletes (`d`) and all
+    three (`t`); its size `k`; the bits of the facts its actions consume
+    (`demand`, with repeats) and supply (`supply`); and per action that may
+    run first (its predecessors in the block done): its requires, adds,
+    deletes, the ids of the pieces the block leaves without it
+    (:func:`_pieces`) and those pieces' requires, adds and deletes ORs
+    (`moves`).
     """
-    reads = adds = dels = 0
-    for b in blocks:
-        for r, a, d, _ in b:
-            reads |= r
-            adds |= a
-            dels |= d
-    live = ((adds & ~f) | (dels & f)) & (reads | out_dep)
-    if reads & ~f & ~live:
+
+    __slots__ = ("a", "block", "d", "demand", "k", "moves", "r", "supply", "t")
+
+    def __init__(self, block: _Sig, store: _FlatStore):
+        self.block = block
+        self.k = len(block)
+        r = a = d = 0
+        demand: list[int] = []
+        supply: list[int] = []
+        for r1, a1, d1, _ in block:
+            r |= r1
+            a |= a1
+            d |= d1
+            _bits(r1 & d1, demand)
+            _bits(a1 & ~r1, supply)
+        self.r, self.a, self.d = r, a, d
+        self.t = r | a | d
+        self.demand, self.supply = demand, supply
+        moves = []
+        for ci, (r1, a1, d1, pm1) in enumerate(block):
+            if pm1:
+                continue
+            pieces = _pieces(_without(block, ci)) if len(block) > 1 else []
+            rr = ra = rd = 0
+            for piece in pieces:
+                for r2, a2, d2, _ in piece:
+                    rr |= r2
+                    ra |= a2
+                    rd |= d2
+            ids = tuple(sorted(store.id(piece) for piece in pieces))
+            moves.append((r1, a1, d1, ids, rr, ra, rd))
+        self.moves = moves
+
+
+class _FlatStore:
+    """The blocks of signatures of one counter's flat searches, each named by an int (internal).
+
+    A flat state is then the facts and a sorted tuple of block ids: cheap
+    to hash and to compare, equal blocks adjacent.
+    """
+
+    __slots__ = ("ids", "infos", "masks", "sigs")
+
+    def __init__(self) -> None:
+        self.ids: dict[_Sig, int] = {}
+        self.sigs: list[_Sig] = []
+        self.infos: list[_FlatBlock | None] = []
+        self.masks: dict[tuple[int, int], int] = {}  # (id, live facts) -> id
+
+    def id(self, block: _Sig) -> int:
+        got = self.ids.get(block)
+        if got is None:
+            got = self.ids[block] = len(self.sigs)
+            self.sigs.append(block)
+            self.infos.append(None)
+        return got
+
+    def info(self, i: int) -> _FlatBlock:
+        got = self.infos[i]
+        if got is None:
+            got = self.infos[i] = _FlatBlock(self.sigs[i], self)
+        return got
+
+    def masked(self, i: int, live: int) -> int:
+        """The id of block `i` with every signature restricted to `live`."""
+        got = self.masks.get((i, live))
+        if got is None:
+            block = self.sigs[i]
+            got = self.masks[(i, live)] = self.id(
+                tuple((r & live, a & live, d & live, pm) for r, a, d, pm in block)
+            )
+        return got
+
+    def key(
+        self, v: int, cid: int, out_dep: int, f: int, blocks: Sequence[_Sig]
+    ) -> tuple[int, Key] | None:
+        """The canonical flat state (see :meth:`_Counter._gen_flat`) of facts `f` and `blocks`.
+
+        (settled facts left for later, key), or None when an action left
+        requires a fact that is false and that no action left adds.
+        """
+        reads = adds = dels = 0
+        for b in blocks:
+            for r, a, d, _ in b:
+                reads |= r
+                adds |= a
+                dels |= d
+        live = ((adds & ~f) | (dels & f)) & (reads | out_dep)
+        if reads & ~f & ~live:
+            return None
+        ids = sorted(self.masked(self.id(tuple(b)), live) for b in blocks)
+        return f & out_dep & ~live, ("P", v, cid, f & live, tuple(ids))
+
+
+def _bits(mask: int, out: list[int]) -> None:
+    while mask:
+        bit = mask & -mask
+        mask ^= bit
+        out.append(bit)
+
+
+def _parts(masks: Sequence[int]) -> list[list[int]] | None:
+    """The items grouped by shared bits of their `masks` (as :meth:`_UnionFind.join_sharing`);
+    None when they are all one group (the usual case, found in a pass or two)."""
+    reach = masks[0]
+    left = range(1, len(masks))
+    while left:
+        rest = []
+        for i in left:
+            m = masks[i]
+            if m & reach:
+                reach |= m
+            else:
+                rest.append(i)
+        if len(rest) == len(left):
+            break
+        left = rest
+    if not left:
         return None
-    canon = []
-    for b in blocks:
-        canon.append(tuple((r & live, a & live, d & live, pm) for r, a, d, pm in b))
-    canon.sort()
-    return f & out_dep & ~live, ("P", v, cid, f & live, tuple(canon))
+    uf = _UnionFind(len(masks))
+    uf.join_sharing(masks)
+    return uf.groups(range(len(masks)))
 
 
-def _flat_dead(f: int, blocks: tuple) -> bool:
-    """Is the flat state proved dead?  :func:`_unreachable` on its blocks."""
+def _flat_dead(f: int, infos: Sequence[_FlatBlock]) -> bool:
+    """Is the flat state (facts `f`, its blocks' `infos`, equal blocks adjacent) proved dead?
+
+    :func:`_unreachable` on its blocks: supply and demand of each consumed
+    fact (every copy of a block counts), then relaxed reachability with the
+    blocks' precedences (copies alike tested once).
+    """
     demand: dict[int, int] = {}
     supply: dict[int, int] = {}
-    for b in blocks:
-        for r, a, d, _ in b:
-            if r & d:
-                _tally(demand, r & d, 1)
-            if a & ~r:
-                _tally(supply, a & ~r, 1)
+    for info in infos:
+        for bit in info.demand:
+            demand[bit] = demand.get(bit, 0) + 1
+        for bit in info.supply:
+            supply[bit] = supply.get(bit, 0) + 1
     for bit, uses in demand.items():
         if uses > supply.get(bit, 0) + (1 if f & bit else 0):
             return True
@@ -2052,17 +2255,20 @@ def _flat_dead(f: int, blocks: tuple) -> bool:
     pending = []
     ran = []
     last = None
-    for b in blocks:
-        if b == last:
+    for info in infos:
+        if info is last:
             continue
-        last = b
+        last = info
+        if not info.r & ~reach:
+            reach |= info.a  # every action of it can run now, in its order
+            continue
+        bi = len(ran)
         ran.append(0)
-        bi = len(ran) - 1
-        pending.extend((bi, j, b[j]) for j in range(len(b)))
+        pending.extend((bi, j, r, a, pm) for j, (r, a, _, pm) in enumerate(info.block))
     while pending:
         rest = []
         for item in pending:
-            bi, j, (r, a, _, pm) = item
+            bi, j, r, a, pm = item
             if pm & ~ran[bi] or r & ~reach:
                 rest.append(item)
                 continue
