@@ -291,7 +291,6 @@ class _Component:
     __slots__ = (
         "blocks",
         "const_out",
-        "estimate",
         "expanded",
         "flat",
         "hk_add",
@@ -326,7 +325,6 @@ class _Component:
         #: Every child a leaf, no hub children: the state search runs on
         #: action signatures instead (_Counter._gen_flat).
         self.flat = False
-        self.estimate = 0.0
         #: States of the component expanded by the plain block search so far
         #: (see _PRUNE_AFTER).
         self.expanded = 0
@@ -1403,7 +1401,7 @@ class _Counter:
                 if best is None or score < best[0]:
                     best = (score, hub, typed, hubkids)
         assert best is not None
-        comp.estimate, hub, typed, hubkids = best
+        _, hub, typed, hubkids = best
         comp.hub = hub | inputs
         comp.hubkids = [kids[i] for i in hubkids]
         hbit = {i: 1 << j for j, i in enumerate(hubkids)}
