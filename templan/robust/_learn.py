@@ -7,7 +7,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
-from .._tree import LEAF, Tree, U
+from .._tree import LEAF, R, S, Tree, U
 from ..errors import DemoError, UnknownActionError
 from ._detect import (
     Candidate,
@@ -550,21 +550,34 @@ def scope_and_breaks(
     return (tree.start[kids[lo]], tree.end[kids[hi]]), breaks
 
 
-def plain_places(plain: Tree, demos: Sequence[Sequence[str]], action: str) -> list[Sequence[str]]:
-    """`demos` and, where `plain` lets `action` take any place of a u-group,
-    each demo with `action` moved to that group's first and to its last place.
+def plain_places(
+    plain: Tree, demos: Sequence[Sequence[str]], action: str, core: Tree | None = None
+) -> list[Sequence[str]]:
+    """`demos` and plans that put `action` at the places the plain model
+    gives it, for the scope to be read off.
 
-    `plain` is the plain model of `demos` (floating actions and all).  When
-    `action` is a child of a u-group there, every plan of the plain model
-    may have it anywhere among the u-group's actions, first and last
-    included; a scope read off the demos alone may leave those places out
-    (they never show them), so robust learning would reject plans the plain
-    model accepts, and not because of any structure the floating action's
-    removal restores.  The scope is read off these demos as well, so it
-    keeps every place the plain model gives the action, relative to the
-    other actions of each demo.  (Between the two, the action's neighbours
+    `plain` is the plain model of `demos` (floating actions and all), `core`
+    the model of the demos without the floating actions.  When `action` is a
+    child of a u-group there, every plan of the plain model may have it
+    anywhere among the u-group's actions, first and last included; a scope
+    read off the demos alone may leave those places out (they never show
+    them), so robust learning would reject plans the plain model accepts,
+    and not because of any structure the floating action's removal
+    restores.  So each demo also counts with `action` moved to that group's
+    first and to its last place.  Between the two, the action's neighbours
     lie inside the span of the u-group's other actions, which a group
-    containing both ends contains.)  O(K n).
+    containing both ends contains.
+
+    At the first or last place of its parent (any place of a u-group's
+    parent, the ends of an r-group's, the end it is at of an s-group's), the
+    action's other neighbour lies outside the parent, and which actions can
+    be there depends on how the groups above are arranged, not on how the
+    demos arranged them: with `core`, two or three core plans are added in
+    which the parent's other actions come as early (as late) as the core
+    allows, with `action` just before (after) them (:func:`_extreme_plans`).
+    So the scope keeps every place the plain model gives the action in every
+    plan of the plain model whose other actions form a plan of the core.
+    O(K n).
 
     Examples
     --------
@@ -580,19 +593,109 @@ def plain_places(plain: Tree, demos: Sequence[Sequence[str]], action: str) -> li
     if x is None:
         return out
     v = plain.parent[x]
-    if v < 0 or plain.kind[v] != U:
+    if v < 0:
         return out
     names = plain.names
     inside = {names[i] for i in range(plain.start[v], plain.end[v] + 1)} - {action}
-    for d in demos:
-        rest = [a for a in d if a != action]
-        where = [i for i, a in enumerate(rest) if a in inside]
-        if not where:
-            continue
-        lo, hi = where[0], where[-1] + 1
-        out.append(rest[:lo] + [action] + rest[lo:])
-        out.append(rest[:hi] + [action] + rest[hi:])
+    if plain.kind[v] == U:
+        for d in demos:
+            rest = [a for a in d if a != action]
+            where = [i for i, a in enumerate(rest) if a in inside]
+            if not where:
+                continue
+            lo, hi = where[0], where[-1] + 1
+            out.append(rest[:lo] + [action] + rest[lo:])
+            out.append(rest[:hi] + [action] + rest[hi:])
+    if core is None:
+        return out
+    kids = plain.children[v]
+    assert kids is not None
+    i = kids.index(x)
+    kind, k = plain.kind[v], len(kids)
+    if kind == U or (kind == R and i in (0, k - 1)):
+        ends = (True, False)  # just before the parent's other actions, or just after them
+    else:
+        ends = tuple(first for first, end in ((True, 0), (False, k - 1)) if i == end)
+    group = sorted(core.index[a] for a in inside if a in core.index)
+    if not group or group[-1] - group[0] + 1 != len(group):
+        return out
+    for first in ends:
+        for order in _extreme_plans(core, group[0], group[-1], first):
+            plan = [core.names[j] for j in order]
+            where = [j for j, a in enumerate(plan) if a in inside]
+            at = where[0] if first else where[-1] + 1
+            out.append(plan[:at] + [action] + plan[at:])
     return out
+
+
+def _extreme_plans(tree: Tree, lo: int, hi: int, first: bool) -> list[list[int]]:
+    """Plans of `tree` (reference indices) in which the group `lo..hi` (a node
+    or a run of a linear node's children) starts (`first`) or ends the
+    largest groups above it that it can start or end: at each level up, a
+    u-group puts the child holding it first (last), an r-group is turned so
+    that it is, an s-group keeps its order; the first level where it cannot
+    stops the climb, and if that level is an r-group both of its orientations
+    are returned (the neighbour outside then lies on either side).  O(n)
+    each, no recursion.
+    """
+    # The lowest node covering lo..hi.
+    v = lo
+    while not (tree.start[v] <= lo and tree.end[v] >= hi):
+        v = tree.parent[v]
+    arrange: dict[int, tuple[int, ...]] = {}
+    blocked: int | None = None
+    if tree.start[v] == lo and tree.end[v] == hi:
+        node, a, b = tree.parent[v], -1, -1
+        if node >= 0:
+            kids = tree.children[node]
+            assert kids is not None
+            a = b = kids.index(v)
+    else:
+        node = v
+        kids = tree.children[v]
+        assert kids is not None
+        a = next(j for j, c in enumerate(kids) if tree.start[c] == lo)
+        b = next(j for j, c in enumerate(kids) if tree.end[c] == hi)
+    while node >= 0:
+        kids = tree.children[node]
+        assert kids is not None
+        k = len(kids)
+        kind = tree.kind[node]
+        if kind == U:
+            rest = tuple(c for j, c in enumerate(kids) if j != a)
+            arrange[node] = (kids[a], *rest) if first else (*rest, kids[a])
+        elif kind == R and (a == 0 or b == k - 1):
+            forward = (a == 0) if first else (b == k - 1)
+            arrange[node] = kids if forward else kids[::-1]
+        elif kind == S and (a == 0 if first else b == k - 1):
+            arrange[node] = kids
+        else:
+            blocked = node
+            break
+        parent = tree.parent[node]
+        if parent >= 0:
+            pk = tree.children[parent]
+            assert pk is not None
+            a = b = pk.index(node)
+        node = parent
+    variants = [arrange]
+    if blocked is not None and tree.kind[blocked] == R:
+        kids = tree.children[blocked]
+        assert kids is not None
+        variants = [{**arrange, blocked: kids}, {**arrange, blocked: kids[::-1]}]
+    plans = []
+    for choice in variants:
+        plan: list[int] = []
+        stack = [tree.root]
+        while stack:
+            u = stack.pop()
+            ch = tree.children[u]
+            if ch is None:
+                plan.append(u)
+                continue
+            stack.extend(reversed(choice.get(u, ch)))
+        plans.append(plan)
+    return plans
 
 
 def _merge_overlaps(free: list[_Free]) -> None:
@@ -682,7 +785,8 @@ def learn_robust(
     scope : "group" or "anywhere"
         Where a floating action may go: strictly inside the smallest group
         of the core that contains it in every demo, and at every place the
-        plain model gives it there (the default: the most specific choice
+        plain model gives it in a plan whose other actions form a plan of
+        the core (the default: the most specific choice
         the demos allow that takes no place away from the plain model; see
         :func:`plain_places`), or anywhere.
     max_floating : int, optional
@@ -786,7 +890,7 @@ def learn_robust(
     for a in chosen:
         _, breaks = scope_and_breaks(tree, kept_demos, a)
         assert plain is not None
-        interval, _ = scope_and_breaks(tree, plain_places(plain, kept_demos, a), a)
+        interval, _ = scope_and_breaks(tree, plain_places(plain, kept_demos, a, tree), a)
         if scope == "anywhere":
             interval = None
         lo, hi = interval if interval is not None else (None, None)
