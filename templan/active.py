@@ -785,9 +785,14 @@ class _Index:
 
 
 class _Stream:
-    """The candidates of one group of the model, simplest first."""
+    """The candidates of one group of the model, simplest first.
 
-    __slots__ = ("head", "items", "k", "kind", "taken")
+    ``taken`` counts the candidates popped, ``asked`` those of them that
+    became a question (the others were passed over: hidden by the
+    preconditions, or holding a plan answered invalid).
+    """
+
+    __slots__ = ("asked", "head", "items", "k", "kind", "taken")
 
     def __init__(self, kind: int, k: int, items: Iterator[tuple[float, _Candidate]] | None = None):
         self.kind = kind
@@ -801,6 +806,7 @@ class _Stream:
         else:
             self.items = iter(())
         self.taken = 0
+        self.asked = 0
         self.head: tuple[float, _Candidate] | None = next(self.items, None)
 
     def pop(self) -> tuple[float, _Candidate] | None:
@@ -1045,6 +1051,10 @@ _RECHECK_LOOK = 512
 #: "yes" answers and the nested searches that follow), which the count leaves out.
 #: Measured (``docs/active.md``): 0.3 to 0.5 alike, 1.0 (the whole cost) costs more.
 _DEMO_SHARE = 0.5
+#: With a domain: how many of an s-group's cuttings (the likeliest, by key) are
+#: weighed to find the share of its prior that the preconditions leave a demo
+#: to show (:meth:`TeachingSession._open_share`).
+_SHARE_LOOK = 1024
 #: How many cuttings of an s-group :func:`_search_profile` looks at; the
 #: prior mass past them counts as found right after them (an underestimate).
 _PROFILE_CAP = 4096
@@ -1131,14 +1141,16 @@ def _remaining(profile: tuple[list[float], list[float]], taken: int) -> tuple[fl
     return rest, max(1.0, weighted / rest)
 
 
-def _hidden(k: int, k_demos: int) -> float:
+def _hidden(k: int, k_demos: int, share: float = 1.0) -> float:
     """Chance that an s-group of k children, kept by k_demos demos, hides a reversal.
 
-    Prior ``k^2 / (k^2 + _HIDDEN_SCALE)``; a demo shows a hidden reversal
-    with an unknown chance, uniform on (0, 1), so all of K demos miss it
-    with chance 1 / K.
+    Prior ``k^2 / (k^2 + _HIDDEN_SCALE)``, times `share` (with a domain:
+    the share of the prior of its cuttings that the preconditions leave a
+    plan, :meth:`TeachingSession._open_share`; a reversal they hide is no
+    demo's to show); a demo shows a hidden reversal with an unknown chance,
+    uniform on (0, 1), so all of K demos miss it with chance 1 / K.
     """
-    prior = k * k / (k * k + _HIDDEN_SCALE)
+    prior = share * k * k / (k * k + _HIDDEN_SCALE)
     return prior / k_demos / (prior / k_demos + 1 - prior)
 
 
@@ -1361,6 +1373,7 @@ class TeachingSession:
         self._stuck = False
         self._revised: list[_Fact] = []
         self._profiles: dict[int, tuple[list[float], list[float]]] = {}
+        self._shares: dict[tuple[int, ...], float] = {}  # per s-group: _open_share
         self._rebuild()
 
     # -- state ---------------------------------------------------------------
@@ -1718,6 +1731,7 @@ class TeachingSession:
         self._merges = merges
         self._last_region: tuple[int, int] | None = None
         self._unseen: list[TEM | tuple[str, ...] | _Deeper] = []  # hidden covers (or plans)
+        self._from: _Stream | None = None  # the stream of the last candidate popped
 
     def _new_stream(self, v: int) -> _Stream:
         """The candidates of group `v`, simplest first.
@@ -1767,6 +1781,7 @@ class TeachingSession:
         return out
 
     def _next_candidate(self) -> tuple[float, _Candidate] | None:
+        self._from = None
         if self._again:  # hidden by the preconditions before the model grew: look again
             return self._again.pop(0)
         while self._merges:
@@ -1775,7 +1790,7 @@ class TeachingSession:
         heap = self._heap
         while heap:
             key, v, sig = heapq.heappop(heap)
-            stream = self._streams[sig]
+            stream = self._from = self._streams[sig]
             item = stream.pop()
             if stream.head is not None:
                 heapq.heappush(heap, (stream.head[0] + self._offset[sig], v, sig))
@@ -1818,6 +1833,8 @@ class TeachingSession:
                 question = _reworded(question, plan)
             question._region = witness.region
             question._key = key
+            if self._from is not None:
+                self._from.asked += 1
             self._last_region = witness.region if cand[0] == "C" else None
             self._pending = question
             self._pending_witness = witness
@@ -2053,14 +2070,41 @@ class TeachingSession:
             if profile is None:
                 profile = profiles[k] = _search_profile(k)
             rest, expected = _remaining(profile, stream.taken)
+            if domain:
+                # cuttings to go -> questions to go: most are passed over unasked
+                expected *= (stream.asked + 1) / (stream.taken + 1)
             if allowed is not None:
                 expected = min(expected, allowed)  # no more questions are left to save
-            prior = _hidden(k, k_demos)
+            prior = _hidden(k, k_demos, self._open_share(self._node_of[sig]) if domain else 1.0)
             posterior = prior * rest / (1.0 - prior + prior * rest)
             total += posterior * reveal * expected
             if total > budget:
                 return True
         return False
+
+    def _open_share(self, v: int) -> float:
+        """With a domain: the share of s-group `v`'s cutting prior that may have a valid plan.
+
+        The first :data:`_SHARE_LOOK` cuttings by key (the likeliest,
+        carrying most of the prior), each weighed by its prior
+        ``exp(-key)``; a cutting the preconditions surely hide
+        (:meth:`_surely_hidden`: a forced pair, or Theorem 5's facts)
+        shows no demo anything, so a reversal there is none a demo can
+        teach.  Kept per group signature; O(_SHARE_LOOK * k) once.
+        """
+        tree = self._tree
+        sig = _signature(tree, v)
+        share = self._shares.get(sig)
+        if share is None:
+            k = len(tree.children[v])  # type: ignore[arg-type]
+            total = kept = 0.0
+            for key, cand in itertools.islice(_s_group_candidates(v, k), _SHARE_LOOK):
+                p = math.exp(-key)
+                total += p
+                if not self._surely_hidden(cand):
+                    kept += p
+            share = self._shares[sig] = kept / total if total > 0 else 0.0
+        return share
 
     # -- domains ------------------------------------------------------------------------------
     def _carried(

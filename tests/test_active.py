@@ -1397,6 +1397,44 @@ def test_with_a_domain_demos_are_not_asked_for_reversals_the_preconditions_forbi
     assert session.demos_shown < 60
 
 
+def test_with_a_domain_the_demo_rule_counts_questions_not_cuttings_passed_over() -> None:
+    """random_30 seed 20: demos stop once they can show little under the preconditions.
+
+    The demo rule counted every cutting listed as a question a demo could
+    save, though nearly all are passed over unasked (hidden by the facts,
+    or holding a plan answered invalid), and weighed every long s-group as
+    likely to hide a reversal whatever the preconditions left to show: 43
+    demos in the first 300 steps (153 in the whole session, cost 6,532).
+    It now converts cuttings to questions at the group's own rate and
+    weighs only the prior the preconditions leave open: 16 (cost 2,422).
+    """
+    session, _ = _random_domain_session(30, 20, steps=300)
+    assert session.demos_shown < 25
+    stream = max(session._streams.values(), key=lambda s: s.taken)
+    assert 0 < stream.asked < stream.taken
+
+
+def test_open_share_is_the_prior_the_preconditions_leave() -> None:
+    """``_open_share``: 0 when the preconditions order every neighbour, 1 when free."""
+    from templan import Domain
+
+    names = [f"x{i}" for i in range(6)]
+    chain = Domain.from_dict(
+        {
+            "actions": {n: ({"after": [names[i - 1]]} if i else {}) for i, n in enumerate(names)},
+            "model": "[" + " ".join(names) + "]",
+        }
+    )
+    session = TeachingSession(names, domain=chain, ask_for_demos=True)
+    root = session._tree.preorder[0]
+    assert session._open_share(root) == 0.0
+    assert not session._demo_worth_it()
+    spec = {"actions": {n: {} for n in names}, "model": "[" + " ".join(names) + "]"}
+    free = Domain.from_dict(spec)
+    session = TeachingSession(names, domain=free, ask_for_demos=True)
+    assert session._open_share(session._tree.preorder[0]) == 1.0
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_allowed_candidates_are_the_candidates_that_are_not_passed_over(seed: int) -> None:
     """``_allowed_candidates`` = ``_s_group_candidates`` less the cuttings passed over.
