@@ -228,3 +228,70 @@ def test_witness_is_a_plan_the_learned_model_rejects() -> None:
         finally:
             teach._WITNESS_DRAWS = old
         assert seen == outside, draws
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_order_floor_is_the_fewest_valid_orders_of_a_four_child_u_group(seed: int) -> None:
+    """``_order_floor`` against the orders the valid plans (all listed) give each u-group.
+
+    The floor is the most, over the u-groups of four children, of the fewest
+    of their valid orders that keep no block together, and never below the
+    bound without preconditions: every teaching set has at least that many
+    demos (each orders the group one valid way, and together they must keep
+    no block).
+    """
+    from templan.domain.budget import Budget
+    from templan.domain.teach import _order_floor, _prime, _Requirements
+    from templan.teach import teaching_set_size
+
+    rng = random.Random(900 + seed)
+    checked = 0
+    for _ in range(400):
+        spec = random_domain(rng, rng.randint(5, 7), flat=False)
+        try:
+            domain = Domain.from_dict(spec)
+        except templan.DomainError:
+            continue
+        plans = [p for p in domain.model.plans() if simulate(spec, p)]
+        if not plans or len(plans) > 3000:
+            continue
+        target = templan.learn(plans)
+        tree = target._require()
+        req = _Requirements(target)
+        fours = [v for v in req.unodes if len(tree.children[v]) == 4]
+        if not fours:
+            continue
+        low = teaching_set_size(target)
+        expected = low
+        for v in fours:
+            kids = tree.children[v]
+            actions = [tree.names[tree.start[c] : tree.end[c] + 1] for c in kids]
+            orders = set()
+            for plan in plans:
+                first = [min(plan.index(a) for a in group) for group in actions]
+                orders.add(tuple(sorted(range(4), key=first.__getitem__)))
+            fewest = next(
+                size
+                for size in range(1, len(orders) + 1)
+                if any(_prime(c) for c in itertools.combinations(sorted(orders), size))
+            )
+            expected = max(expected, fewest)
+        got = _order_floor(domain, target, req, low, 99, Budget("test", None, None))
+        assert got == expected, (spec, str(target))
+        checked += 1
+    assert checked >= 8, checked
+
+
+def test_four_demos_are_proven_fewest_when_a_u_group_has_four_valid_orders() -> None:
+    """Seed 43 of 30 actions: a four-child u-group whose four valid orders are all needed.
+
+    Three is the bound without preconditions, so the four demos were not
+    proven minimal and every further construction was tried; the valid
+    orders of the group prove four (``_order_floor``).
+    """
+    from random_domains import random_state_spec
+
+    domain = Domain.from_dict(random_state_spec(30, random.Random(43)))
+    taught = domain.teaching_set()
+    assert len(taught) == 4 and len(taught.model.teaching_set()) == 3
+    assert taught.minimal

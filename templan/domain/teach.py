@@ -70,6 +70,11 @@ EXACT_LIMIT = 400
 #: redraw costs exact counts.
 _REPAIR_SHORTFALL = 2
 
+#: The u-groups whose valid orders :func:`_order_floor` lists (k! exact counts
+#: each): those of exactly this many children, the smallest that two orders
+#: can teach without preconditions.
+_FLOOR_CHILDREN = 4
+
 
 @dataclass(frozen=True)
 class Unshown:
@@ -103,8 +108,9 @@ class DomainTeachingSet(tuple):  # type: ignore[type-arg]
         The groups of the domain's model that could not be shown, and why.
     minimal : bool
         True when no fewer valid demonstrations can teach `model` (proven:
-        the size meets the lower bound without preconditions, or every
-        smaller set of valid plans was tried).
+        the size meets the lower bound without preconditions or the one a
+        u-group's valid orders give, or every smaller set of valid plans
+        was tried).
     """
 
     model: TEM
@@ -335,7 +341,14 @@ def _fewest(
             if found is not None:
                 return [plans[i] for i in found], True
         return demos, True  # pragma: no cover - step 1's demos teach it
-    built = _construct(domain, target, req, low, rng, budget)
+    floor: list[int] = []  # the proven bound, worked out once if needed
+
+    def bound(at_least: int) -> int:
+        if not floor:
+            floor.append(_order_floor(domain, target, req, low, at_least, budget))
+        return floor[0]
+
+    built = _construct(domain, target, req, low, rng, budget, bound=bound)
     if built is not None and len(built) < len(demos):
         demos = built
     pruned = list(demos)
@@ -346,7 +359,59 @@ def _fewest(
             pruned = rest
         else:
             i += 1
-    return pruned, len(pruned) == low
+    return pruned, len(pruned) == low or (bool(floor) and len(pruned) <= floor[0])
+
+
+def _order_floor(
+    domain: Domain, target: TEM, req: _Requirements, low: int, at_least: int, budget: Budget
+) -> int:
+    """A proven lower bound on the valid demos that teach `target`: at least `low`.
+
+    Every demo orders a u-group's children in one of the orders some valid
+    plan gives them (its *valid orders*), and the demos teach the u-group
+    only if their orders keep no block of 2..k-1 children together
+    (:func:`_prime`); so no teaching set is smaller than the fewest valid
+    orders that do.  The valid orders of each u-group of
+    :data:`_FLOOR_CHILDREN` children are found by one exact count per
+    order (the group fixed in that order, :func:`_fix_orders`); a group
+    stops as soon as its valid orders so far hold `low` or fewer that keep
+    no block (it can prove no more than `low`), and the search stops once
+    the bound reaches `at_least` (what the caller has already).  Without
+    preconditions every order is valid and two suffice, so the bound is
+    `low`; with them a group may have so few valid orders that it needs
+    every one (four, for four orders that each keep a different block).
+    """
+    tree = req.tree
+    best = low
+    for v in req.unodes:
+        kids = tree.children[v]
+        assert kids is not None
+        if len(kids) != _FLOOR_CHILDREN:
+            continue
+        valid: list[tuple[int, ...]] = []
+        fewest: int | None = None
+        for order in itertools.permutations(range(len(kids))):
+            budget.spend()
+            sub = _with_model(domain, _fix_orders(tree, {v: [kids[i] for i in order]}))
+            if not sub._engine().count(budget):
+                continue
+            valid.append(order)
+            if any(  # a family of at most `best` orders with this one that keeps no block
+                _prime((*head, order))
+                for size in range(1, best)
+                for head in itertools.combinations(valid[:-1], size)
+            ):
+                break
+        else:
+            for size in range(best + 1, len(valid) + 1):
+                if any(_prime(c) for c in itertools.combinations(valid, size)):
+                    fewest = size
+                    break
+        if fewest is not None and fewest > best:
+            best = fewest
+            if best >= at_least:
+                break
+    return best
 
 
 def _exhaustive(
@@ -576,6 +641,7 @@ def _construct(
     rng: random.Random,
     budget: Budget,
     tries: int = 6,
+    bound: Callable[[int], int] | None = None,
 ) -> list[tuple[str, ...]] | None:
     """Build valid demos one at a time, each fixing what the others have not shown.
 
@@ -583,7 +649,10 @@ def _construct(
     u-group's children in an order that breaks the blocks the others kept
     together; the wishes are granted one by one while the domain still has
     a valid plan with them (an exact count), and the demo is drawn uniformly
-    from the plans that remain.
+    from the plans that remain.  Up to `tries` constructions, stopping at
+    the first of `low` demos, or once the best is at the proven bound that
+    ``bound(size)`` gives (:func:`_order_floor`, asked for only when a
+    construction falls short of `low`).
     """
     from ..learn import learn
 
@@ -610,6 +679,8 @@ def _construct(
             best = demos
         if best is not None and len(best) == low:
             break
+        if best is not None and bound is not None and bound(len(best)) >= len(best):
+            break  # proven: no fewer valid demos can teach it
     return best
 
 
