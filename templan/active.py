@@ -2048,6 +2048,13 @@ class TeachingSession:
         the demo also shows).  The questions most likely to be answered
         yes (merges, short runs) come first either way, so a demo is asked
         for only once the likely questions are spent.
+
+        With a domain a demo is a valid plan, so it weighs what one can show
+        there: the cuttings still to go count as questions at the rate the
+        group's listed cuttings became questions (``asked / taken``: most
+        are passed over, hidden or holding a plan answered invalid), and
+        the prior is scaled by the share of the group's cutting prior that
+        the preconditions do not surely hide (:meth:`_open_share`).
         """
         k_demos = self._k_demos()
         reveal = 1.0 / (k_demos + 2)
