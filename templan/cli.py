@@ -1984,11 +1984,14 @@ domain_argument = click.argument("domain_file", metavar="DOMAIN")
 def _about(path: str) -> Iterator[None]:
     """Name the domain file `path` in an error about the domain as a whole.
 
-    "The domain has no valid plan" comes from the library without a file;
-    errors with a place of their own (a DomainError, a PlanError) pass through.
+    "The domain has no valid plan" and a budget that ran out come from the
+    library without a file; errors with a place of their own (a DomainError,
+    a PlanError) pass through.
     """
     try:
         yield
+    except BudgetExceededError as err:  # "count stopped after ...": which domain's count
+        raise UserError(f"{path}: {err.with_hint(_budget_hint(err))}") from None
     except TemplanError as err:
         if type(err) is not TemplanError:
             raise
@@ -2037,7 +2040,9 @@ def domain_plans(
       templan domain plans --json domain.yaml
     """
     dom = _load_domain(domain_file)
-    _print_plans(dom.plans(limit=limit, **_budget(max_states, max_seconds)), False, as_json, limit)
+    with _about(domain_file):
+        plans = dom.plans(limit=limit, **_budget(max_states, max_seconds))
+        _print_plans(plans, False, as_json, limit)
 
 
 @domain.command("count")
@@ -2063,12 +2068,8 @@ def domain_count(
     results = []
     for path in domain_files:
         dom = _load_domain(path)
-        try:
-            with Busy(f"counting the plans of {path}"):
-                n = dom.count(**_budget(max_states, max_seconds))
-        except BudgetExceededError as err:
-            hint = _budget_hint(err)
-            raise UserError(f"{path}: {err.with_hint(hint)}") from None
+        with _about(path), Busy(f"counting the plans of {path}"):
+            n = dom.count(**_budget(max_states, max_seconds))
         results.append((path, n))
     from ._numbers import decimal_text
 
@@ -2148,7 +2149,8 @@ def domain_best(
       templan domain best warehouse_picking -k 5 --json
     """
     dom = _load_domain(domain_file)
-    found = dom.best_plans(number, **_budget(max_states, max_seconds))
+    with _about(domain_file):
+        found = dom.best_plans(number, **_budget(max_states, max_seconds))
     if as_json:
         emit_json([{"cost": cost, "plan": list(plan)} for cost, plan in found])
     else:
@@ -2179,8 +2181,9 @@ def domain_next(
       templan domain next domain.yaml pickup_cup
     """
     dom = _load_domain(domain_file)
-    planner = _walk(dom.planner(**_budget(max_states, max_seconds)), plan_words(prefix))
-    valid = list(planner.valid_next())
+    with _about(domain_file):
+        planner = _walk(dom.planner(**_budget(max_states, max_seconds)), plan_words(prefix))
+        valid = list(planner.valid_next())
     if not valid and not planner.done:
         # only with no prefix: a prefix into a dead end is refused by the walk
         raise UserError(
