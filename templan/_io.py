@@ -187,7 +187,10 @@ def _replace(target: str, data: bytes, old: os.stat_result | None) -> None:
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
     tmp = os.path.join(directory, f".{name[:100]}.{secrets.token_hex(6)}.templan.tmp")
     with _CleanupOnSignal(tmp):
-        fd = os.open(tmp, flags, 0o666)  # the kernel applies the umask: no os.umask() call
+        try:
+            fd = os.open(tmp, flags, 0o666)  # the kernel applies the umask: no os.umask() call
+        except OSError as err:
+            raise _no_new_file(err, directory or ".") from None
         try:
             try:
                 if old is not None:
@@ -202,6 +205,31 @@ def _replace(target: str, data: bytes, old: os.stat_result | None) -> None:
             _unlink(tmp)
             raise
     _sync_directory(directory)
+
+
+def _no_new_file(err: OSError, directory: str) -> OSError:
+    """Why no temporary file could be made in `directory`, in words.
+
+    The error of ``os.open`` names the temporary file, which the user never
+    asked for: ``-o /proc/version`` said "No such file or directory" of a
+    file that exists.
+    """
+    where = shorten(directory, 200)
+    reason = err.strerror or str(err)
+    if not os.path.isdir(directory):
+        why = f"the folder {where} does not exist"
+    elif err.errno == errno.ENOENT:  # the folder is there, yet takes no new file
+        why = (
+            f"the folder {where} takes no new files ({reason}: a special file system "
+            "such as /proc or /sys?)"
+        )
+    elif err.errno in (errno.EACCES, errno.EPERM):
+        why = f"no permission to create a file in the folder {where} ({reason})"
+    elif err.errno == errno.EROFS:
+        why = f"the folder {where} is on a read-only file system"
+    else:
+        why = f"cannot create a file in the folder {where} ({reason})"
+    return type(err)(err.errno or 0, why)
 
 
 def _keep_owner(fd: int, old: os.stat_result) -> None:

@@ -258,7 +258,7 @@ def test_learn_writes_nothing_on_failure(tmp_path: Path) -> None:
     assert not fresh.exists()
     missing_dir = run("learn", d("kitting.txt"), "-o", str(tmp_path / "no" / "m.json"))
     assert missing_dir.exit_code == 2
-    assert "No such file or directory" in missing_dir.stderr
+    assert f"the folder {tmp_path / 'no'} does not exist" in missing_dir.stderr
 
 
 BAD_DEMOS = [

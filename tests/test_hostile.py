@@ -808,7 +808,8 @@ def test_a_full_disk_names_the_file_and_keeps_the_old_one(
 def test_error_names_the_users_path_not_the_temporary_file(demos: Path) -> None:
     line = one_error_line(run("learn", str(demos), "-o", "/nonexistent/model.json"))
     assert line == (
-        "templan: error: /nonexistent/model.json: cannot write it: No such file or directory"
+        "templan: error: /nonexistent/model.json: cannot write it: the folder /nonexistent "
+        "does not exist"
     )
 
 
