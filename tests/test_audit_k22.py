@@ -78,3 +78,44 @@ def test_write_that_cannot_make_its_temporary_file_names_the_folder(
     )
     assert ".templan.tmp" not in str(err.value)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("cost", "message"),
+    [
+        (
+            "9" * 10_000,
+            "cost of 'a' must be a number from 0 to 1.8e+308, found a whole number of "
+            "10,000 digits",
+        ),
+        (
+            "1e308",
+            "cost of 'a' must be a number, found the text '1e308' (YAML reads a number with "
+            "an exponent only with a '.' and a signed exponent: write 1.0e+308)",
+        ),
+        ("1.0e+999", "cost of 'a' must be a finite number >= 0, found inf"),
+        ("1e999", "cost of 'a' must be a number from 0 to 1.8e+308, found '1e999'"),
+    ],
+    ids=["10000-digits", "1e308", "1.0e+999", "1e999"],
+)
+def test_a_cost_that_is_no_usable_number_says_why(cost: str, message: str, tmp_path: Path) -> None:
+    """A cost of 10,000 digits said 'must be a number, found a string' (PyYAML's int
+    refused it past Python's 4,300-digit limit); 1e308 said the same."""
+    path = tmp_path / "d.yaml"
+    path.write_text(f"actions:\n  a: {{cost: {cost}}}\n  b: {{}}\n")
+    result = run("domain", "best", str(path))
+    assert result.exit_code == 2
+    assert result.stderr == f"templan: error: {path}:2:13: {message}\n"
+
+
+def test_a_cost_too_large_to_print_is_refused_from_python() -> None:
+    """Domain.from_dict took a cost of 10**5000, and printing the best plans then
+    failed with Python's 'Exceeds the limit (4300 digits)' ValueError."""
+    from templan import Domain, DomainError
+
+    with pytest.raises(DomainError, match="found a whole number of 5,001 digits"):
+        Domain.from_dict({"actions": {"a": {"cost": 10**5000}, "b": {}}})
+    with pytest.raises(DomainError, match="found a negative whole number of 5,001 digits"):
+        Domain.from_dict({"actions": {"a": {"cost": -(10**5000)}, "b": {}}})
+    top = Domain.from_dict({"actions": {"a": {"cost": 10**308}, "b": {}}})
+    assert top.best_plans()[0].cost == 10**308

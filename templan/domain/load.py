@@ -16,12 +16,14 @@ from __future__ import annotations
 
 import os
 import re
+import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import IO, Any
 
 from .._names import escape_invisible, invisible
 from .._names import rule as invisible_rule
+from .._numbers import decimal_digits
 from ..errors import (
     DomainError,
     InconsistentDomainError,
@@ -585,14 +587,74 @@ def _string(v: _V, problems: _Problems, what: str) -> str:
     return text
 
 
+#: The largest cost, distance or transition: the largest float (about 1.8e308),
+#: so that a sum of a million of them still prints (Python's str() of an int
+#: stops at 4,300 digits).
+_MAX_COST = sys.float_info.max
+#: Plain YAML text that reads as a whole number (YAML 1.1: ``1_000`` too).
+_INT_TEXT = re.compile(r"[-+]?[0-9][0-9_]*")
+#: Plain YAML text that YAML 1.2 and JSON read as a number but YAML 1.1 (PyYAML)
+#: as text: an exponent without a ``.`` in the mantissa or without a sign.
+_FLOAT_TEXT = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)[eE][-+]?[0-9]+")
+
+
 def _number(v: _V, problems: _Problems, what: str, *, action: str | None = None) -> Any:
-    """A cost: a non-negative int or float (exact: a float is read as its decimal text)."""
+    """A cost: a non-negative int or float (exact: a float is read as its decimal text).
+
+    A number beyond :data:`_MAX_COST` is refused, saying how many digits it
+    has (printing it could fail); plain text that looks like a number but
+    is not one in YAML 1.1 says so and how to write it.
+    """
     value = v.value if v.kind == "scalar" else None
+    if isinstance(value, str) and v.raw is not None and v.style is None:
+        text = value.strip()
+        if _INT_TEXT.fullmatch(text):  # a whole number PyYAML would not convert
+            digits = len(text.lstrip("+-").replace("_", "").lstrip("0")) or 1
+            problems.add(
+                v,
+                f"{what} must be a number from 0 to {_MAX_COST:.1e}, found a whole number "
+                f"of {digits:,} digits",
+                action=action,
+            )
+            return 0
+        if _FLOAT_TEXT.fullmatch(text) and float(text) > _MAX_COST:
+            problems.add(
+                v,
+                f"{what} must be a number from 0 to {_MAX_COST:.1e}, found {_q(text)}",
+                action=action,
+            )
+            return 0
+        if _FLOAT_TEXT.fullmatch(text):
+            mantissa, exponent = re.split("[eE]", text)
+            if "." not in mantissa:
+                mantissa += ".0"
+            if exponent[:1] not in "+-":
+                exponent = "+" + exponent
+            problems.add(
+                v,
+                f"{what} must be a number, found the text {_q(text)} (YAML reads a number "
+                f"with an exponent only with a '.' and a signed exponent: write "
+                f"{mantissa}e{exponent})",
+                action=action,
+            )
+            return 0
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         problems.add(v, f"{what} must be a number, found {v.what()}", action=action)
         return 0
     if value != value or value in (float("inf"), float("-inf")) or value < 0:
-        problems.add(v, f"{what} must be a finite number >= 0, found {_q(value)}", action=action)
+        if isinstance(value, int) and decimal_digits(value) > 40:
+            shown = f"a negative whole number of {decimal_digits(value):,} digits"
+        else:
+            shown = _q(value)
+        problems.add(v, f"{what} must be a finite number >= 0, found {shown}", action=action)
+        return 0
+    if value > _MAX_COST:  # an int: a float this large is inf
+        problems.add(
+            v,
+            f"{what} must be a number from 0 to {_MAX_COST:.1e}, found a whole number of "
+            f"{decimal_digits(value):,} digits",
+            action=action,
+        )
         return 0
     return value
 
