@@ -25,8 +25,10 @@ Every reader returns a :class:`DemoSource`: the demos plus where each one
 readers (:func:`iter_demos`, :func:`iter_text`, :func:`iter_csv`,
 :func:`iter_xes`) yield the same demos one :class:`DemoRecord` at a time
 without holding the file in memory; ``templan learn`` uses them.  Files
-ending in ``.gz`` are decompressed on the fly and ``"-"`` reads standard
-input.
+ending in ``.gz`` are decompressed on the fly, ``"-"`` reads standard
+input, and the name of a shipped demo example (``"series1"``, ``"tester"``;
+see :mod:`templan.examples`) that is no file here reads its installed file,
+as the command line does.
 
 Models are read by :func:`read_model` from TEM JSON (``templan learn -o``),
 a notation file, a notation string or a domain YAML file.
@@ -35,6 +37,7 @@ a notation file, a notation string or a domain YAML file.
 from __future__ import annotations
 
 import csv
+import errno
 import gzip
 import io
 import math
@@ -240,6 +243,41 @@ def _label(path: str) -> str:
     return "<stdin>" if path == "-" else str(path)
 
 
+def _find(path: str) -> str:
+    """The file to open for `path`: itself, or the shipped example it names.
+
+    A name such as ``"series1"`` that is no file here is the installed file
+    of that shipped demo example, as on the command line (and as
+    :func:`templan.load_domain` takes ``"tea"``); a missing file close to an
+    example's name says which one it may mean.
+
+    Raises
+    ------
+    DemoError
+        If `path` names a shipped domain (its demonstrations are in
+        ``templan.load_domain(name).demonstrations``).
+    FileNotFoundError
+        If `path` is missing and close to an example's name.
+    """
+    spec = os.fspath(path)
+    if spec == "-" or os.path.exists(spec):
+        return spec
+    from .examples import hint, resolve
+
+    found = resolve(spec)
+    if found != spec:
+        if found.lower().endswith((".yaml", ".yml")):
+            raise DemoError(
+                f"{spec}: a shipped domain, not a file of demonstrations "
+                f"(templan.load_domain({spec!r}).demonstrations holds its demonstrations)"
+            )
+        return found
+    suggestion = hint(spec, "demos")
+    if suggestion:
+        raise FileNotFoundError(errno.ENOENT, f"no such file ({suggestion})", spec)
+    return spec
+
+
 def _open_binary(path: str) -> IO[bytes]:
     if path == "-":
         stream = getattr(sys.stdin, "buffer", None)
@@ -248,6 +286,7 @@ def _open_binary(path: str) -> IO[bytes]:
 
             return io.BytesIO(sys.stdin.read().encode("utf-8"))
         return stream  # type: ignore[no-any-return]
+    path = _find(path)
     if str(path).endswith(".gz"):
         return gzip.open(path, "rb")  # type: ignore[return-value]
     return open(path, "rb")
@@ -388,7 +427,8 @@ def read_text(
     Parameters
     ----------
     path : str
-        File name, or ``"-"`` for standard input.
+        File name, ``"-"`` for standard input, or a shipped example's name
+        (``"series1"``).
     compact : bool
         One character per action (``abcd``) instead of names separated by
         whitespace or commas.
@@ -889,6 +929,7 @@ def _open_text(path: str) -> Any:
         import io
 
         return io.TextIOWrapper(_open_binary("-"), encoding="utf-8-sig", newline="")
+    path = _find(path)
     if str(path).endswith(".gz"):
         return gzip.open(path, "rt", encoding="utf-8-sig", newline="")
     return open(path, encoding="utf-8-sig", newline="")
@@ -1805,7 +1846,8 @@ def read_demos(path: str, *, format: str | None = None, **options: Any) -> DemoS
     Parameters
     ----------
     path : str
-        File name or ``"-"``.
+        File name, ``"-"``, or the name of a shipped demo example
+        (``"series1"``, ``"tester"``), as ``templan learn series1`` takes it.
     format : {"text", "csv", "xes"}, optional
         Defaults to :func:`guess_format` of `path`.
     **options
@@ -1819,7 +1861,10 @@ def read_demos(path: str, *, format: str | None = None, **options: Any) -> DemoS
     ------
     DemoError, OSError
         As the reader does; a ``ValueError`` for an unknown `format` or an
-        option the format does not take.
+        option the format does not take.  A missing file close to an
+        example's name is a ``FileNotFoundError`` saying which one it may
+        mean; a shipped domain's name (``"tea"``) is a ``DemoError`` pointing
+        to ``templan.load_domain("tea").demonstrations``.
 
     See Also
     --------

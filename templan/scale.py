@@ -133,11 +133,22 @@ def _expand_paths(source: str | os.PathLike[str] | Iterable[str | os.PathLike[st
             paths.extend(matches)
         elif os.path.isdir(text):
             raise IsADirectoryError(
-                21, f"is a folder, not a log file (give the files, or a pattern such as "
-                f"{os.path.join(text, '*.xes')!r})", text
+                21,
+                f"is a folder, not a log file (give the files, or a pattern such as "
+                f"{os.path.join(text, '*.xes')!r})",
+                text,
             )
         elif not os.path.isfile(text):
-            raise FileNotFoundError(f"no such log file: {text!r}")
+            from .examples import hint, resolve
+
+            found = resolve(text)  # a shipped demo example by name, as the CLI takes it
+            if found != text and not found.lower().endswith((".yaml", ".yml")):
+                paths.append(found)
+                continue
+            suggestion = hint(text, "demos")
+            raise FileNotFoundError(
+                f"no such log file: {text!r}" + (f" ({suggestion})" if suggestion else "")
+            )
         else:
             paths.append(text)
     if not paths:

@@ -119,3 +119,38 @@ def test_a_cost_too_large_to_print_is_refused_from_python() -> None:
         Domain.from_dict({"actions": {"a": {"cost": -(10**5000)}, "b": {}}})
     top = Domain.from_dict({"actions": {"a": {"cost": 10**308}, "b": {}}})
     assert top.best_plans()[0].cost == 10**308
+
+
+def test_readers_take_a_shipped_example_by_name() -> None:
+    """read_demos("series1") said 'No such file or directory' while `templan learn
+    series1`, load_domain("tea"), read_model("tea") and Studio("series1") take names."""
+    import templan
+    from templan import readers
+    from templan.scale import read_log
+
+    model = "{<[a b c d] e f g> {h i j <k l>}}"
+    for read in (readers.read_demos, readers.read_text):
+        source = read("series1")
+        assert source.path == "series1" and len(source) == 3
+        assert str(templan.learn(source.demos)) == model
+    assert len(list(readers.iter_demos("tester"))) == 3
+    assert len(list(readers.iter_text("series1"))) == 3
+    assert str(templan.learn_dask("series1")) == model
+    assert templan.check_log(templan.parse(model), "series1").valid == 3
+    assert len(list(read_log("series1"))) == 3
+    with pytest.raises(FileNotFoundError, match=r"did you mean the shipped example 'series1'"):
+        readers.read_demos("seris1")
+    with pytest.raises(FileNotFoundError, match=r"did you mean the shipped example 'series1'"):
+        templan.check_log(templan.parse(model), "seris1")
+    with pytest.raises(templan.DemoError, match=r"a shipped domain, not a file of demonstrations"):
+        readers.read_demos("tea")
+    with pytest.raises(FileNotFoundError, match="No such file or directory"):
+        readers.read_demos("nothing-like-an-example.txt")
+
+
+def test_a_file_named_like_an_example_wins(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from templan import readers
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "series1").write_text("x y\ny x\n")
+    assert readers.read_demos("series1").demos == [["x", "y"], ["y", "x"]]
