@@ -1301,6 +1301,29 @@ def _row_lines(rows: list[list[str]], first: int) -> list[int]:
     return lines
 
 
+def _open_quote(row: list[str], line: int) -> str:
+    """A hint for a bad `row` that spans lines: a quote left open swallows the lines after it.
+
+    >>> _open_quote(["1", "b,2020\\n1,c,2020\\n"], 3)
+    ' (a quoted field on line 3 runs on to line 4: is a closing quote missing?)'
+    >>> _open_quote(["1", "b,2020\\n"], 3)
+    ' (a quoted field on line 3 is not closed on it: is a closing quote missing?)'
+    >>> _open_quote(["1", "b"], 3)
+    ''
+    """
+    text = "\0".join(row)
+    if "\n" not in text and "\r" not in text:
+        return ""
+    text = text.rstrip("\r\n")  # the line break that ends the last line
+    breaks = text.count("\n") + text.count("\r") - text.count("\r\n")
+    if not breaks:
+        return f" (a quoted field on line {line} is not closed on it: is a closing quote missing?)"
+    return (
+        f" (a quoted field on line {line} runs on to line {line + breaks}: is a closing "
+        "quote missing?)"
+    )
+
+
 def _csv_events(
     handle: Any,
     label: str,
@@ -1417,6 +1440,7 @@ def _csv_events(
                 raise DemoError(
                     f"{label}:{line}: expected at least {width} fields "
                     f"(up to column {header[width - 1]!r}), found {len(row)}"
+                    + _open_quote(row, line)
                 )
             case_id = row[case_col].strip()
             action = row[act_col].strip()
@@ -1424,8 +1448,12 @@ def _csv_events(
                 if not any(f.strip() for f in row):
                     continue
                 if not case_id:
-                    raise DemoError(f"{label}:{line}: empty case id (column {case!r})")
-                raise DemoError(f"{label}:{line}: empty activity (column {activity!r})")
+                    raise DemoError(
+                        f"{label}:{line}: empty case id (column {case!r})" + _open_quote(row, line)
+                    )
+                raise DemoError(
+                    f"{label}:{line}: empty activity (column {activity!r})" + _open_quote(row, line)
+                )
             if life_col >= 0:
                 transition = row[life_col].strip()
                 if transition and transition.lower() != keep:
@@ -1437,7 +1465,10 @@ def _csv_events(
             if time_col >= 0:
                 cell = row[time_col]
                 if cell and not cell.isspace():
-                    when = clock(cell, line)
+                    try:
+                        when = clock(cell, line)
+                    except DemoError as err:
+                        raise DemoError(f"{err}{_open_quote(row, line)}") from None
             out_lines.append(line)
             out_cases.append(case_id)
             out_actions.append(action)
@@ -1487,7 +1518,16 @@ def _csv_events(
                 rows.extend(islice(reader, _BATCH))
             except csv.Error as err:
                 line = reader.line_num + offset
-                failure = DemoError(f"{label}:{line}: malformed CSV: {err}")
+                # The bad row starts after the rows read: a quote left open
+                # runs on for many lines (to the field size limit) before csv fails.
+                start = _row_lines([*rows, []], previous + 1 + offset)[-1]
+                if start < line:
+                    failure = DemoError(
+                        f"{label}:{start}: malformed CSV: a quoted field that starts on this "
+                        f"line is not closed by line {line} ({err}): is a closing quote missing?"
+                    )
+                else:
+                    failure = DemoError(f"{label}:{line}: malformed CSV: {err}")
             if rows:
                 first_line = previous + 1 + offset
                 if failure is None and reader.line_num - previous == len(rows):

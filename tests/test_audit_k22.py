@@ -154,3 +154,51 @@ def test_a_file_named_like_an_example_wins(tmp_path: Path, monkeypatch: pytest.M
     monkeypatch.chdir(tmp_path)
     (tmp_path / "series1").write_text("x y\ny x\n")
     assert readers.read_demos("series1").demos == [["x", "y"], ["y", "x"]]
+
+
+def _log(rows: int, bad: int, cell: str, newline: str = "\n") -> str:
+    """A CSV log of `rows` events whose line `bad` (1 is the header) has `cell` as activity."""
+    lines = ["case:concept:name,concept:name,time:timestamp"]
+    for k in range(rows):
+        lines.append(f"{k // 6},a{k % 6},2020-01-01T00:00:0{k % 6}")
+    lines[bad - 1] = f"{(bad - 2) // 6},{cell},2020-01-01T00:00:00"
+    return newline.join(lines) + newline
+
+
+@pytest.mark.parametrize("newline", ["\n", "\r\n"])
+@pytest.mark.parametrize("bad", [6, 9_001])
+@pytest.mark.parametrize("stream", [False, True])
+def test_an_unclosed_csv_quote_is_reported_where_it_opens(
+    bad: int, newline: str, stream: bool, tmp_path: Path
+) -> None:
+    """A quote left open ran on to csv's field size limit and was reported there:
+    'log.csv:5072: malformed CSV: field larger than field limit' for a quote on line 6."""
+    from templan import DemoError
+    from templan.readers import iter_csv, read_csv
+
+    path = tmp_path / "log.csv"
+    path.write_text(_log(18_000, bad, '"a1'), newline="")
+    with pytest.raises(DemoError) as err:
+        if stream:
+            list(iter_csv(str(path)))
+        else:
+            read_csv(str(path))
+    message = str(err.value)
+    assert message.startswith(f"{path}:{bad}: malformed CSV: a quoted field that starts on "), (
+        message
+    )
+    assert "field larger than field limit" in message and "closing quote missing" in message
+
+
+def test_an_unclosed_csv_quote_at_the_end_says_so(tmp_path: Path) -> None:
+    path = tmp_path / "log.csv"
+    path.write_text(
+        'case:concept:name,concept:name,time:timestamp\n1,a,2020-01-01\n1,"b,2020-01-02\n'
+        "1,c,2020-01-03\n2,a,2020-01-01\n"
+    )
+    result = run("learn", str(path))
+    assert result.exit_code == 2
+    assert result.stderr == (
+        f"templan: error: {path}:3: expected at least 3 fields (up to column 'time:timestamp'),"
+        " found 2 (a quoted field on line 3 runs on to line 5: is a closing quote missing?)\n"
+    )
