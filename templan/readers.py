@@ -32,6 +32,11 @@ as the command line does.
 
 Models are read by :func:`read_model` from TEM JSON (``templan learn -o``),
 a notation file, a notation string or a domain YAML file.
+
+Lines of demo files and CSV logs are at most :data:`MAX_LINE` (16 MiB) long,
+and model and domain files at most :data:`MAX_MODEL_FILE` (64 MiB), so that a
+wrong file (``/dev/zero``, a binary) is an error naming the file and line
+instead of filling memory; XES logs may be written on one line.
 """
 
 from __future__ import annotations
@@ -86,6 +91,8 @@ __all__ = [
     "guess_format",
     "read_demo_lines",
     "read_demo_file",
+    "MAX_LINE",
+    "MAX_MODEL_FILE",
 ]
 
 #: pm4py's default column (CSV) for the case id.
@@ -292,22 +299,57 @@ def _open_binary(path: str) -> IO[bytes]:
     return open(path, "rb")
 
 
-def _byte_lines(path: str, progress: Progress | None) -> Iterator[tuple[int, bytes]]:
-    """Yield ``(line number, raw line)``, reporting bytes read to `progress`."""
+#: The longest line of a demo file or event log read, in bytes (text files) or
+#: characters (CSV): 16 MiB, a demo of about two million actions.  Longer lines
+#: are refused with their file and line, so that memory stays bounded (a line is
+#: held whole while it is read; ``/dev/zero`` is one endless line).  Learn
+#: longer demos from Python (:func:`templan.learn` takes lists) or from a CSV
+#: log, one event a line.
+MAX_LINE = 1 << 24
+#: The largest model or domain file read (JSON, notation or YAML), in bytes:
+#: 64 MiB, a model of about 2.5 million actions.  Such files are read whole.
+MAX_MODEL_FILE = 1 << 26
+
+
+def _too_long(label: str, line: int, limit: int, what: str = "line") -> DemoError:
+    return DemoError(
+        f"{label}:{line}: {what} longer than {limit >> 20} MiB ({limit:,} "
+        f"{'characters' if what == 'CSV line' else 'bytes'}), the most templan reads: "
+        "is it a text file? (longer demos: pass lists to templan.learn() from Python, "
+        "or give a CSV log, one event a line)"
+    )
+
+
+def _byte_lines(
+    path: str, progress: Progress | None, limit: int = MAX_LINE, *, split: bool = False
+) -> Iterator[tuple[int, bytes]]:
+    """Yield ``(line number, raw line)``, reporting bytes read to `progress`.
+
+    A line longer than `limit` bytes is a :class:`DemoError` naming it (at
+    most ``limit + 1`` bytes of it are read); with `split`, it is yielded
+    in pieces of `limit` bytes instead, each with the line's number (for
+    the XML parser, which takes text in any pieces).
+    """
     handle = _open_binary(path)
     try:
         pending = 0
-        number = 0
+        number = 1  # the line being read
+        readline = handle.readline
+        size = limit if split else limit + 1
         try:
-            for number, raw in enumerate(handle, start=1):
+            for raw in iter(lambda: readline(size), b""):
+                if len(raw) > limit:
+                    raise _too_long(_label(path), number, limit)
                 if progress is not None:
                     pending += len(raw)
                     if pending >= _CHUNK:
                         progress(pending)
                         pending = 0
                 yield number, raw
+                if raw[-1:] == b"\n":
+                    number += 1
         except (OSError, EOFError, zlib.error) as err:  # e.g. a truncated or corrupt .gz file
-            raise DemoError(f"{_label(path)}:{number + 1}: cannot read the file: {err}") from None
+            raise DemoError(f"{_label(path)}:{number}: cannot read the file: {err}") from None
         if progress is not None and pending:
             progress(pending)
     finally:
@@ -321,8 +363,13 @@ def _text_lines(path: str, progress: Progress | None) -> Iterator[tuple[int, str
     Lines end with LF, CR LF or a lone CR (old Mac files), as in Python's
     text mode; a line ended by a lone CR is yielded with LF.
     """
+    return _decoded_lines(path, _byte_lines(path, progress))
+
+
+def _decoded_lines(path: str, lines: Iterable[tuple[int, bytes]]) -> Iterator[tuple[int, str]]:
+    """:func:`_text_lines` of the raw `lines` of `path`."""
     extra = 0  # lines ended by a lone CR so far
-    for number, raw in _byte_lines(path, progress):
+    for number, raw in lines:
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as err:
@@ -1301,6 +1348,35 @@ def _row_lines(rows: list[list[str]], first: int) -> list[int]:
     return lines
 
 
+class _LongLine(Exception):
+    """Raised by :func:`_capped` inside csv.reader, which knows the line number."""
+
+
+def _capped(handle: Any) -> Iterator[str]:
+    """The lines of the text stream `handle`, none longer than :data:`MAX_LINE`.
+
+    A stream's own iterator reads a line whole, however long; this one reads
+    at most ``MAX_LINE + 1`` characters of it and raises :class:`_LongLine`.
+    """
+    readline = handle.readline
+    limit = MAX_LINE + 1
+    while True:
+        text = readline(limit)
+        if not text:
+            return
+        if len(text) > MAX_LINE:
+            raise _LongLine
+        yield text
+
+
+def _read_line(handle: Any, label: str, line: int) -> str:
+    """One line of the text stream `handle` (line `line` of the file), capped."""
+    text = handle.readline(MAX_LINE + 1)
+    if len(text) > MAX_LINE:
+        raise _too_long(label, line, MAX_LINE, "CSV line")
+    return text
+
+
 def _open_quote(row: list[str], line: int) -> str:
     """A hint for a bad `row` that spans lines: a quote left open swallows the lines after it.
 
@@ -1351,21 +1427,23 @@ def _csv_events(
     names = _Names(label, options.sanitize) if options.sanitize and timed else None
     clock = _Clock(label)
     skipped = 0  # blank lines before the header
-    first = handle.readline()
+    first = _read_line(handle, label, 1)
     while first and not first.strip():
         skipped += 1
-        first = handle.readline()
+        first = _read_line(handle, label, skipped + 1)
     if not first:
         raise DemoError(f"{label}: no events in the file (it is empty)")
     header_line = skipped + 1
     sep = delimiter or _sniff_delimiter(first)
     if len(sep) != 1:
         raise DemoError(f"{label}: the delimiter must be one character, not {sep!r}")
-    reader = csv.reader(chain([first], handle), delimiter=sep)
+    reader = csv.reader(chain([first], _capped(handle)), delimiter=sep)
     try:
         header = [h.strip() for h in next(reader)]
     except csv.Error as err:
         raise DemoError(f"{label}:{header_line}: cannot read the header: {err}") from None
+    except _LongLine:
+        raise _too_long(label, reader.line_num + skipped + 1, MAX_LINE, "CSV line") from None
 
     def column(name: str, what: str) -> int:
         if name in header:
@@ -1503,8 +1581,12 @@ def _csv_events(
             events += len(split[0])
             yield split
         if text or carry:  # not plain: csv.reader from the first line of `text` on
-            carry += handle.readline()  # (ends the line that `carry` starts)
-            reader = csv.reader(chain(io.StringIO(text + carry, newline=""), handle), delimiter=sep)
+            carry += _read_line(handle, label, line + text.count("\n"))  # (ends `carry`'s line)
+            if len(carry) > MAX_LINE:
+                raise _too_long(label, line + text.count("\n"), MAX_LINE, "CSV line")
+            reader = csv.reader(
+                chain(io.StringIO(text + carry, newline=""), _capped(handle)), delimiter=sep
+            )
             offset = line - 1
         else:
             reader = csv.reader(iter(()), delimiter=sep)
@@ -1516,6 +1598,8 @@ def _csv_events(
         with gc_paused():
             try:  # (extend keeps the rows read before a malformed one)
                 rows.extend(islice(reader, _BATCH))
+            except _LongLine:
+                raise _too_long(label, reader.line_num + offset + 1, MAX_LINE, "CSV line") from None
             except csv.Error as err:
                 line = reader.line_num + offset
                 # The bad row starts after the rows read: a quote left open
@@ -1573,6 +1657,9 @@ def _local(tag: str) -> str:
 
 #: Elements that XES places at one depth only: traces in the log, events in a trace.
 _XES_ITEMS = frozenset({"trace", "event"})
+#: Bytes given to the XML parser at a time: a line, or a piece of a longer one
+#: (XES written on one line is common; the parser takes text in any pieces).
+_XML_PIECE = 1 << 20
 _XML_ENCODING = re.compile(rb"""encoding\s*=\s*["']([^"']*)["']""")
 
 
@@ -1749,7 +1836,7 @@ def iter_xes(
     # One pass over the parser's events, tracking the depth: <log> 1, <trace> 2,
     # <event> and trace attributes 3, event attributes 4 (deeper ones are ignored).
     try:
-        for number, raw in _byte_lines(path, progress):
+        for number, raw in _byte_lines(path, progress, _XML_PIECE, split=True):
             try:
                 feed(raw)
             except ParseError:
@@ -2053,8 +2140,27 @@ def _is_json(text: str) -> bool:
 
 
 def _read_all(path: str) -> str:
-    """The whole text of a file (or stdin), newlines normalised to ``\\n``."""
-    return "".join(text for _, text in _text_lines(path, None)).replace("\r\n", "\n")
+    """The whole text of a file (or stdin), newlines normalised to ``\\n``.
+
+    At most :data:`MAX_MODEL_FILE` bytes are read: a longer file is a
+    :class:`ModelFormatError` (``/dev/zero`` would never end).
+    """
+    handle = _open_binary(path)
+    try:
+        try:
+            data = handle.read(MAX_MODEL_FILE + 1)
+        except (OSError, EOFError, zlib.error) as err:  # e.g. a truncated or corrupt .gz file
+            raise DemoError(f"{_label(path)}: cannot read the file: {err}") from None
+    finally:
+        if path != "-":
+            handle.close()
+    if len(data) > MAX_MODEL_FILE:
+        raise ModelFormatError(
+            f"{_label(path)}: longer than {MAX_MODEL_FILE >> 20} MiB ({MAX_MODEL_FILE:,} bytes), "
+            "the most templan reads as a model or domain file"
+        )
+    lines = enumerate(io.BytesIO(data), start=1)
+    return "".join(text for _, text in _decoded_lines(path, lines)).replace("\r\n", "\n")
 
 
 def read_model(spec: str, *, compact: bool = False) -> ModelSource:

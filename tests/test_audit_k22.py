@@ -202,3 +202,81 @@ def test_an_unclosed_csv_quote_at_the_end_says_so(tmp_path: Path) -> None:
         f"templan: error: {path}:3: expected at least 3 fields (up to column 'time:timestamp'),"
         " found 2 (a quoted field on line 3 runs on to line 5: is a closing quote missing?)\n"
     )
+
+
+LONG = (1 << 24) + 10  # just over templan.readers.MAX_LINE
+
+
+@pytest.mark.parametrize("fmt", ["text", "csv", "csv-quoted"])
+def test_a_line_too_long_is_refused_without_reading_it_whole(fmt: str, tmp_path: Path) -> None:
+    """A 200 MB single line took ~1 GB of memory (and /dev/zero all there is): lines are
+    read at most 16 MiB at a time and a longer one is an error naming its file and line."""
+    import tracemalloc
+
+    from templan import DemoError
+    from templan.readers import read_demos
+
+    path = tmp_path / ("d.txt" if fmt == "text" else "d.csv")
+    with open(path, "w") as f:
+        if fmt == "text":
+            f.write("a b\nb a\n")
+        else:
+            f.write("case:concept:name,concept:name\n1,a\n1,b\n")
+            if fmt == "csv-quoted":
+                f.write('2,"b"\n')  # from here on, csv.reader reads
+        f.write("x" * LONG + "\n")
+    line = 3 if fmt == "text" else 4 if fmt == "csv" else 5
+    tracemalloc.start()
+    try:
+        with pytest.raises(DemoError) as err:
+            read_demos(str(path))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    what = "line" if fmt == "text" else "CSV line"
+    assert str(err.value).startswith(f"{path}:{line}: {what} longer than 16 MiB"), err.value
+    assert peak < 4 * LONG  # one line's worth (characters take up to 4 bytes), not more
+
+
+def test_model_and_domain_files_have_a_size_limit(tmp_path: Path) -> None:
+    """`templan show /dev/zero` and `templan domain count /dev/zero` read until memory ran out."""
+    from templan.readers import MAX_MODEL_FILE
+
+    big = tmp_path / "big.txt"
+    with open(big, "wb") as f:
+        f.truncate(MAX_MODEL_FILE + 1)  # sparse: no disk used
+    result = run("show", str(big))
+    assert result.exit_code == 2
+    assert result.stderr == (
+        f"templan: error: {big}: longer than 64 MiB (67,108,864 bytes), the most templan reads "
+        "as a model or domain file\n"
+    )
+    domain = tmp_path / "big.yaml"
+    big.rename(domain)
+    result = run("domain", "count", str(domain))
+    assert result.exit_code == 2
+    assert result.stderr == (
+        f"templan: error: {domain}: the file is longer than 64 MiB (67,108,864 bytes), the most "
+        "templan reads as a domain\n"
+    )
+
+
+def test_an_xes_log_on_one_line_is_read_in_pieces(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """XES written on one line is common: it is fed to the parser in pieces, not refused."""
+    from templan import readers
+
+    events = "".join(
+        f'<trace><string key="concept:name" value="t{t}"/>'
+        + "".join(f'<event><string key="concept:name" value="{a}"/></event>' for a in order)
+        + "</trace>"
+        for t, order in enumerate(["abc", "bac"])
+    )
+    path = tmp_path / "log.xes"
+    path.write_text(f'<?xml version="1.0" encoding="UTF-8"?><log>{events}</log>\n<bad')
+    monkeypatch.setattr(readers, "_XML_PIECE", 7)
+    with pytest.raises(readers.DemoError, match=r"log\.xes:2: "):
+        readers.read_xes(str(path))
+    path.write_text(f'<?xml version="1.0" encoding="UTF-8"?><log>{events}</log>\n')
+    assert readers.read_xes(str(path)).demos == [["a", "b", "c"], ["b", "a", "c"]]

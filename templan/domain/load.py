@@ -1194,12 +1194,13 @@ def load_domain(source: str | os.PathLike[str] | IO[str], *, strict: bool = Fals
             f"load_domain() takes a path, YAML text or a file object, not {type(source).__name__}"
         )
     from ..examples import hint, resolve
+    from ..readers import MAX_MODEL_FILE
 
     given = os.fspath(source)
     path = resolve(given)
     try:
         with open(path, "rb") as f:
-            data = f.read()
+            data = f.read(MAX_MODEL_FILE + 1)  # not f.read(): /dev/zero never ends
     except OSError as err:
         reason = f"cannot read the domain file: {err.strerror or err}"
         if isinstance(source, str) and ":" in source:
@@ -1207,6 +1208,12 @@ def load_domain(source: str | os.PathLike[str] | IO[str], *, strict: bool = Fals
         elif isinstance(err, FileNotFoundError) and hint(given, "domain"):
             reason += f" ({hint(given, 'domain')})"
         raise _single(reason, path=path) from err
+    if len(data) > MAX_MODEL_FILE:
+        raise _single(
+            f"the file is longer than {MAX_MODEL_FILE >> 20} MiB ({MAX_MODEL_FILE:,} bytes), "
+            "the most templan reads as a domain",
+            path=path,
+        )
     text = _decode(data, path)
     return _build(_compose(text, path), path, _default_name(path), strict)
 
