@@ -30,6 +30,11 @@ FORBIDDEN = frozenset("<>{}[],")
 _OPENERS = {"<": S, "{": R, "[": U}
 _CLOSERS = {">": "<", "}": "{", "]": "["}
 _SURROGATE = re.compile("[\ud800-\udfff]")
+#: The tokens of notation: a bracket, a comma, or a name (a run of anything
+#: else but whitespace; ``\s`` is ``str.isspace``, both Py_UNICODE_ISSPACE).
+_TOKENS = re.compile(r"[<>{}\[\],]|[^\s<>{}\[\],]+")
+#: In compact notation every character but whitespace is a token.
+_COMPACT_TOKENS = re.compile(r"\S")
 
 
 def parse(text: str, compact: bool = False) -> TEM:
@@ -95,6 +100,7 @@ def _parse(text: str, compact: bool) -> TEM:
     names: list[str] = []
     seen: dict[str, int] = {}
     hidden = INVISIBLE.search(text) is not None  # one scan; names are checked only if so
+    surrogates = _SURROGATE.search(text) is not None
     # Temporary nodes: ints >= 0 are leaves; an internal node is a list
     # [kind, children].
     frames: list[tuple[int, int, list[object]]] = []  # (kind, open position, items)
@@ -115,7 +121,7 @@ def _parse(text: str, compact: bool) -> TEM:
                 text,
                 position,
             )
-        if _SURROGATE.search(name):
+        if surrogates and _SURROGATE.search(name):
             raise NotationError(
                 "an action name cannot hold a lone surrogate (not text)", text, position
             )
@@ -137,16 +143,16 @@ def _parse(text: str, compact: bool) -> TEM:
         names.append(name)
         add_item(len(names) - 1, position)
 
-    i = 0
-    length = len(text)
     comma = -1  # position of a comma that still waits for the item after it
     after_item = False  # is the last thing read a name or a closed group?
-    while i < length:
-        ch = text[i]
+    # One step per token (a bracket, a comma, a name; whitespace is skipped by
+    # the regular expression, in C): a loop over characters cost ~1 us each.
+    for match in (_COMPACT_TOKENS if compact else _TOKENS).finditer(text):
+        i = match.start()
+        ch = match.group()
         if ch in _OPENERS:
             frames.append((_OPENERS[ch], i, []))
             comma, after_item = -1, False
-            i += 1
         elif ch in _CLOSERS:
             if not frames:
                 raise NotationError(f"unbalanced {ch!r}: no group is open", text, i)
@@ -161,30 +167,15 @@ def _parse(text: str, compact: bool) -> TEM:
                 raise NotationError("empty group", text, opened)
             add_item(_normalise(kind, items), opened)
             after_item = True
-            i += 1
         elif ch == ",":
             if comma >= 0:
                 raise NotationError("empty name between commas", text, i)
             if not after_item:
                 raise NotationError("',' with no name before it", text, i)
             comma, after_item = i, False
-            i += 1
-        elif ch.isspace():
-            i += 1
-        elif compact:
+        else:  # a name (compact: one character)
             add_name(ch, i)
             comma, after_item = -1, True
-            i += 1
-        else:
-            j = i + 1
-            while j < length:
-                c = text[j]
-                if c in FORBIDDEN or c.isspace():
-                    break
-                j += 1
-            add_name(text[i:j], i)
-            comma, after_item = -1, True
-            i = j
     if comma >= 0:
         raise NotationError("',' with no name after it", text, comma)
     if frames:

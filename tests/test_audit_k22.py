@@ -280,3 +280,61 @@ def test_an_xes_log_on_one_line_is_read_in_pieces(
         readers.read_xes(str(path))
     path.write_text(f'<?xml version="1.0" encoding="UTF-8"?><log>{events}</log>\n')
     assert readers.read_xes(str(path)).demos == [["a", "b", "c"], ["b", "a", "c"]]
+
+
+def _tree_text_reference(model: object, max_indent: int) -> str:
+    """to_tree_text the obvious way: each line's guides from the whole path to the root."""
+    from templan._tree import LEAF
+    from templan.draw._common import MEANING
+    from templan.draw.text import _SPELLED
+
+    tree = model._require()  # type: ignore[attr-defined]
+
+    def label(v: int) -> str:
+        k = tree.kind[v]
+        return tree.names[v] if k == LEAF else f"{_SPELLED[k]} ({MEANING[k]})"
+
+    out = [label(tree.root)]
+    stack = [
+        (v, [], j == len(tree.children[tree.root]) - 1)
+        for j, v in enumerate(tree.children[tree.root])
+    ][::-1]
+    while stack:
+        v, path, is_last = stack.pop()  # path: is-last flags of the ancestors below the root
+        guides = ["    " if flag else "│   " for flag in path]
+        shown = guides[max(0, len(guides) - (max_indent - 1)) :]
+        prefix = ("┆   " if len(shown) < len(guides) else "") + "".join(shown)
+        out.append(prefix + ("└── " if is_last else "├── ") + label(v))
+        kids = tree.children[v]
+        if kids is not None:
+            for j in range(len(kids) - 1, -1, -1):
+                stack.append((kids[j], [*path, is_last], j == len(kids) - 1))
+    return "\n".join(out) + "\n"
+
+
+def test_tree_text_builds_each_prefix_once() -> None:
+    """`templan show` of a 9 MB single-line model took 6 s of CPU, a third of it in
+    to_tree_text walking up to 23 ancestors for every line; each group's guides are
+    now made once. Same text as the obvious way, on random and deep models."""
+    import random
+
+    import templan
+    from templan.draw import to_tree_text
+
+    rng = random.Random(22)
+    for _ in range(200):
+        n = rng.randint(2, 40)
+        demos = [list(map(str, range(n)))]
+        for _ in range(rng.randint(1, 3)):
+            demo = demos[0][:]
+            i, j = sorted(rng.sample(range(n + 1), 2))
+            demo[i:j] = demo[i:j][::-1] if rng.random() < 0.5 else rng.sample(demo[i:j], j - i)
+            demos.append(demo)
+        model = templan.learn(demos)
+        for max_indent in (1, 2, 3, 24):
+            assert to_tree_text(model, max_indent=max_indent) == _tree_text_reference(
+                model, max_indent
+            )
+    deep = templan.parse("{" * 60 + " ".join(f"a{i}}}" for i in range(60)))
+    for max_indent in (1, 5, 24, 100):
+        assert to_tree_text(deep, max_indent=max_indent) == _tree_text_reference(deep, max_indent)

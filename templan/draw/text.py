@@ -15,7 +15,6 @@ guides per line.
 from __future__ import annotations
 
 import re
-from typing import Any
 
 from .._tree import LEAF, R, S, U
 from ._common import FILL, LETTER, MEANING, PRECEDENCE, STROKE, resolve, split_point
@@ -267,7 +266,7 @@ def to_tree_text(model_or_domain: object, *, max_indent: int = 24, ascii: bool =
 
     Notes
     -----
-    O(n * min(depth, max_indent)) characters; iterative.
+    O(n * min(depth, max_indent)) characters, O(n) steps; iterative.
 
     Examples
     --------
@@ -300,25 +299,27 @@ def to_tree_text(model_or_domain: object, *, max_indent: int = 24, ascii: bool =
         return f"{_SPELLED[k]} ({MEANING[k]})"
 
     out = [label(tree.root)]
-    # Guides form a linked list (guide, parent link) shared by siblings, so
-    # pushing a child costs O(1) whatever the depth.
-    stack: list[tuple[int, bool, Any]] = []
+    # Each line's guides are its parent's plus one, the oldest dropped past
+    # max_indent - 1 of them: made once per group (a slice, in C), not per line
+    # from a walk up the ancestors (which cost O(max_indent) steps a line).
+    width = len(pipe)  # every guide has this many characters
+    keep = (max_indent - 1) * width
+    # (node, is last child, guides of its line, deeper guides dropped)
+    stack: list[tuple[int, bool, str, bool]] = []
     root_kids = children[tree.root]
     if root_kids is not None:
         for j in range(len(root_kids) - 1, -1, -1):
-            stack.append((root_kids[j], j == len(root_kids) - 1, None))
+            stack.append((root_kids[j], j == len(root_kids) - 1, "", False))
+    append = out.append
     while stack:
-        v, is_last, link = stack.pop()
-        guides: list[str] = []
-        node = link
-        while node is not None and len(guides) < max_indent - 1:
-            guides.append(node[0])
-            node = node[1]
-        prefix = ("" if node is None else cut) + "".join(reversed(guides))
-        out.append(prefix + (last if is_last else tee) + label(v))
+        v, is_last, guides, dropped = stack.pop()
+        append((cut if dropped else "") + guides + (last if is_last else tee) + label(v))
         kids = children[v]
         if kids is not None:
-            child_link = (blank if is_last else pipe, link)
+            inner = guides + (blank if is_last else pipe)
+            inner_dropped = dropped
+            if len(inner) > keep:
+                inner, inner_dropped = inner[len(inner) - keep :] if keep else "", True
             for j in range(len(kids) - 1, -1, -1):
-                stack.append((kids[j], j == len(kids) - 1, child_link))
+                stack.append((kids[j], j == len(kids) - 1, inner, inner_dropped))
     return "\n".join(out) + "\n"
