@@ -267,6 +267,8 @@ def _find(path: str) -> str:
         If `path` is missing and close to an example's name.
     """
     spec = os.fspath(path)
+    if "\0" in spec:  # os.path.exists says False, open() "embedded null byte"
+        raise FileNotFoundError(errno.ENOENT, "a file name cannot hold a NUL character", spec)
     if spec == "-" or os.path.exists(spec):
         return spec
     from .examples import hint, resolve
@@ -2206,6 +2208,15 @@ def read_model(spec: str, *, compact: bool = False) -> ModelSource:
 
     from .model import TEM
 
+    if isinstance(spec, os.PathLike):
+        spec = os.fspath(spec)
+    if not isinstance(spec, str):
+        raise TypeError(
+            f"read_model() takes a file name, '-' or bracket notation (str), not "
+            f"{type(spec).__name__}"
+        )
+    if "\0" in spec and not _BRACKETS & set(spec):
+        raise FileNotFoundError(errno.ENOENT, "a file name cannot hold a NUL character", spec)
     # A file, or a pipe such as /dev/stdin or a shell's <(...): anything but a folder.
     is_file = spec == "-" or (os.path.exists(spec) and not os.path.isdir(spec))
     if not is_file:

@@ -338,3 +338,20 @@ def test_tree_text_builds_each_prefix_once() -> None:
     deep = templan.parse("{" * 60 + " ".join(f"a{i}}}" for i in range(60)))
     for max_indent in (1, 5, 24, 100):
         assert to_tree_text(deep, max_indent=max_indent) == _tree_text_reference(deep, max_indent)
+
+
+def test_a_file_name_with_nul_or_of_the_wrong_type_is_a_clear_error() -> None:
+    """read_demos('a\\0b') and load_domain('a\\0b') raised open()'s bare 'embedded null
+    byte' ValueError, and read_model(5) "'int' object is not iterable"."""
+    import templan
+    from templan import readers
+
+    for read in (readers.read_demos, readers.read_model):
+        with pytest.raises(FileNotFoundError, match="a file name cannot hold a NUL character"):
+            read("a\0b")
+    with pytest.raises(templan.DomainError, match=r"^a\\0b: cannot read the domain file: a file"):
+        templan.load_domain("a\0b")
+    with pytest.raises(TypeError, match=r"read_model\(\) takes a file name, '-' or bracket"):
+        readers.read_model(5)  # type: ignore[arg-type]
+    with pytest.raises(templan.NotationError, match="bad action name"):
+        readers.read_model("<a\0 b>")  # notation, not a file name

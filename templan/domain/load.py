@@ -1197,6 +1197,11 @@ def load_domain(source: str | os.PathLike[str] | IO[str], *, strict: bool = Fals
     from ..readers import MAX_MODEL_FILE
 
     given = os.fspath(source)
+    if isinstance(given, str) and "\0" in given:  # open() would say "embedded null byte"
+        raise _single(
+            "cannot read the domain file: a file name cannot hold a NUL character",
+            path=given.replace("\0", "\\0"),
+        )
     path = resolve(given)
     try:
         with open(path, "rb") as f:
