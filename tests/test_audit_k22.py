@@ -355,3 +355,26 @@ def test_a_file_name_with_nul_or_of_the_wrong_type_is_a_clear_error() -> None:
         readers.read_model(5)  # type: ignore[arg-type]
     with pytest.raises(templan.NotationError, match="bad action name"):
         readers.read_model("<a\0 b>")  # notation, not a file name
+
+
+def test_docs_commands_need_no_checkout() -> None:
+    """docs/best.md, drawing.md, studio.md and scaling.md ran commands on
+    domains/... and tests/data/... files, which a pip-installed user does not have
+    (docs/cli.md says its tests/data/cli files are a checkout's; it is not checked)."""
+    import re
+
+    root = Path(__file__).resolve().parent.parent
+    pages = [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+    found = []
+    for page in pages:
+        if page.name in ("changelog.md", "cli.md"):
+            continue
+        text = page.read_text()
+        code = re.findall(r"```[a-z]*\n(.*?)```", text, re.DOTALL)
+        code += re.findall(r"^    (\S.*)$", text, re.MULTILINE)
+        code += re.findall(r"`(templan [^`]*)`", text)
+        for snippet in code:
+            for line in snippet.splitlines():
+                if "domains/" in line or "tests/data" in line:
+                    found.append(f"{page.name}: {line.strip()}")
+    assert found == []
