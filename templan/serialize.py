@@ -117,7 +117,12 @@ def from_json(text: str | bytes) -> TEM:
         raise ModelFormatError(f"expected JSON text, got {type(text).__name__}")
     try:
         data = json.loads(text, parse_int=_parse_int, object_pairs_hook=_unique_keys)
-    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as err:
+    except RecursionError:  # valid JSON, maybe, but deeper than json.loads goes
+        raise ModelFormatError(
+            "JSON nested too deeply to read (a model file nests 2 levels: an object "
+            "holding a list of names)"
+        ) from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise ModelFormatError(f"not valid JSON: {err}") from None
     return from_dict(data)
 

@@ -378,3 +378,16 @@ def test_docs_commands_need_no_checkout() -> None:
                 if "domains/" in line or "tests/data" in line:
                     found.append(f"{page.name}: {line.strip()}")
     assert found == []
+
+
+def test_json_nested_too_deep_is_not_called_invalid(tmp_path: Path) -> None:
+    """A valid JSON model file nested 100,000 deep said 'not valid JSON: maximum
+    recursion depth exceeded while decoding a JSON array from a unicode string'."""
+    path = tmp_path / "deep.json"
+    path.write_text('{"format": "templan.tem", "actions": ' + "[" * 100_000 + "]" * 100_000 + "}")
+    result = run("show", str(path))
+    assert result.exit_code == 2
+    assert result.stderr == (
+        f"templan: error: {path}: JSON nested too deeply to read (a model file nests 2 levels: "
+        "an object holding a list of names)\n"
+    )

@@ -73,7 +73,7 @@ def test_from_dict_errors(data: object, pattern: str) -> None:
         ("{", "not valid JSON"),
         ("[1]", "expected a dict"),
         (b"\xff", "not valid JSON"),
-        ("[" * 100000, "not valid JSON"),
+        ("[" * 100000, "JSON nested too deeply to read"),
     ],
 )
 def test_from_json_errors(text: str | bytes, pattern: str) -> None:
