@@ -320,9 +320,20 @@ class DomainError(TemplanError, ValueError):
     def _message(self) -> str:
         first = f"{self.location()}: {self.reason}"
         if len(self.problems) > 1:
-            rest = "\n".join(f"{p.location()}: {p.reason}" for p in self.problems[1:])
+            shown = self.problems[1:_SHOWN_PROBLEMS]
+            rest = "\n".join(f"{p.location()}: {p.reason}" for p in shown)
+            hidden = len(self.problems) - 1 - len(shown)
+            if hidden:  # a hostile file can hold 100,000 problems: not 100,000 lines
+                rest += (
+                    f"\n{self.path or '<domain>'}: ... and {hidden:,} more problems "
+                    "(DomainError.problems lists them all)"
+                )
             return first + "\n" + rest
         return first
+
+
+#: Problems a :class:`DomainError`'s message lists; ``problems`` holds them all.
+_SHOWN_PROBLEMS = 20
 
 
 class InconsistentDomainError(DomainError):

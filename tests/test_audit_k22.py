@@ -391,3 +391,22 @@ def test_json_nested_too_deep_is_not_called_invalid(tmp_path: Path) -> None:
         f"templan: error: {path}: JSON nested too deeply to read (a model file nests 2 levels: "
         "an object holding a list of names)\n"
     )
+
+
+def test_a_domain_with_thousands_of_problems_says_so_in_twenty_lines(tmp_path: Path) -> None:
+    """initial: [f, f, ... 100,000 times] printed 99,999 error lines."""
+    from templan import DomainError, load_domain
+
+    path = tmp_path / "d.yaml"
+    path.write_text("actions:\n  a: {}\n  b: {}\ninitial: [" + ", ".join(["f"] * 1000) + "]\n")
+    result = run("domain", "count", str(path))
+    assert result.exit_code == 2
+    lines = result.stderr.splitlines()
+    assert len(lines) == 21
+    assert lines[0] == f"templan: error: {path}:4:14: 'f' is listed twice in initial"
+    assert lines[-1] == (
+        f"templan: error: {path}: ... and 979 more problems (DomainError.problems lists them all)"
+    )
+    with pytest.raises(DomainError) as err:
+        load_domain(str(path))
+    assert len(err.value.problems) == 999
