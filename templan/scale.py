@@ -347,11 +347,14 @@ def _log_plan(paths: Sequence[str], cols: _LogColumns) -> tuple[str, list[bool]]
 
 
 def _text_elements(number: int, path: str) -> Iterator[_Element]:
-    from .readers import read_demo_lines
+    # The demo reader's lines: capped at MAX_LINE, .gz, a byte order mark and
+    # lone CRs handled, bad UTF-8 a DemoError with its line (open() read a
+    # line whole, however long, and raised UnicodeDecodeError).
+    from .readers import _text_lines, read_demo_lines
 
-    with open(path, encoding="utf-8") as handle:
-        for line, demo in read_demo_lines(handle, path=path):
-            yield ((number, line), f"{path}:{line}", demo)
+    lines = (text for _, text in _text_lines(path, None))
+    for line, demo in read_demo_lines(lines, path=path):
+        yield ((number, line), f"{path}:{line}", demo)
 
 
 # How a partition function reads its partition of the bag (see _elements_of).

@@ -410,3 +410,27 @@ def test_a_domain_with_thousands_of_problems_says_so_in_twenty_lines(tmp_path: P
     with pytest.raises(DomainError) as err:
         load_domain(str(path))
     assert len(err.value.problems) == 999
+
+
+def test_check_report_reads_text_logs_like_the_demo_reader(tmp_path: Path) -> None:
+    """`templan check --report` read text logs with open(): bad UTF-8 was an internal
+    error with a traceback (exit 3), a byte order mark made the first action unknown
+    (the valid trace counted invalid), and a line was read whole however long."""
+    import json
+
+    model = "{<[a b c d] e f g> {h i j <k l>}}"
+    bom = tmp_path / "bom.txt"
+    bom.write_bytes(b"\xef\xbb\xbfa b c d e f g h i j k l\n")
+    result = run("check", model, "--report", "-", str(bom))
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(result.stdout)["valid"] == 1
+    bad = tmp_path / "bad.txt"
+    bad.write_bytes(b"a b c d e f g h i j k l\n\xff\n")
+    result = run("check", model, "--report", "-", str(bad))
+    assert result.exit_code == 2
+    assert result.stderr == f"templan: error: {bad}:2: not UTF-8 text (byte 0xff at column 1)\n"
+    long = tmp_path / "long.txt"
+    long.write_text("a " * ((1 << 23) + 8) + "\n")
+    result = run("check", model, "--report", "-", str(long))
+    assert result.exit_code == 2
+    assert result.stderr.startswith(f"templan: error: {long}:1: line longer than 16 MiB")
