@@ -1463,6 +1463,7 @@ def _csv_events(
             shown += ", ..."
         raise DemoError(
             f"{label}:{header_line}: no {what} column {short_repr(name)} (the columns are {shown})"
+            + _open_quote(header, header_line)
         )
 
     case_col = column(case, "case id")

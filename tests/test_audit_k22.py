@@ -434,3 +434,13 @@ def test_check_report_reads_text_logs_like_the_demo_reader(tmp_path: Path) -> No
     result = run("check", model, "--report", "-", str(long))
     assert result.exit_code == 2
     assert result.stderr.startswith(f"templan: error: {long}:1: line longer than 16 MiB")
+
+
+def test_an_unclosed_quote_in_the_csv_header_says_so(tmp_path: Path) -> None:
+    path = tmp_path / "log.csv"
+    path.write_text('"case:concept:name,concept:name\n1,a\n1,b\n')
+    result = run("learn", str(path))
+    assert result.exit_code == 2
+    assert result.stderr.endswith(
+        "(a quoted field on line 1 runs on to line 3: is a closing quote missing?)\n"
+    )
