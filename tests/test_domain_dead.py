@@ -18,6 +18,7 @@ middle of the search (2) and at the default.
 from __future__ import annotations
 
 import itertools
+import math
 import random
 import sys
 from pathlib import Path
@@ -197,3 +198,64 @@ def test_settled_facts_split_a_state_into_parts(prune_after: int) -> None:
     domain = Domain.from_dict(spec)
     assert domain.count() == domain._engine().search_count()
     assert domain.planner().valid_next() == ("unlock",)
+
+
+def two_gripper_spec(k: int) -> dict:
+    """k pick/place pairs on gripper A and k on gripper B: two independent parts."""
+    actions: dict[str, dict] = {}
+    for g, start in (("A", 0), ("B", k)):
+        for i in range(start, start + k):
+            actions[f"pick{i}"] = {
+                "requires": [f"free{g}"],
+                "deletes": [f"free{g}"],
+                "adds": [f"hold{i}"],
+            }
+            actions[f"place{i}"] = {
+                "requires": [f"hold{i}"],
+                "deletes": [f"hold{i}"],
+                "adds": [f"free{g}"],
+            }
+    return {"initial": ["freeA", "freeB"], "actions": actions}
+
+
+@pytest.mark.parametrize("k", [2, 4, 6])
+def test_lower_bound_counts_every_part_of_a_product(k: int) -> None:
+    # Out of budget at once, the parts not yet explored used to count zero, and
+    # so did their product (the whole domain).  Each part now gets the valid
+    # plans found depth first: at least the interleavings of the two parts.
+    spec = two_gripper_spec(k)
+    exact = Domain.from_dict(spec).count()
+    assert exact == math.comb(4 * k, 2 * k) * math.factorial(k) ** 2
+    with pytest.raises(templan.BudgetExceededError) as info:
+        Domain.from_dict(spec).count(max_states=1)
+    assert math.comb(4 * k, 2 * k) <= info.value.lower_bound <= exact
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_lower_bound_is_proven_and_finds_a_plan(seed: int, prune_after: int) -> None:
+    # Against every order of the actions: a budget of 1 to 40 states gives a
+    # bound no larger than the count.  Without a model and a goal, it is at
+    # least 1 when there is a valid plan (small domains fit in the
+    # witnesses' share); on a model, a witness of one group may leave the
+    # next group no valid start, so there it may stay 0.
+    rng = random.Random(700 + seed)
+    for spec, sure in (
+        (small_random(rng, rng.randint(3, 6)), True),
+        (random_domain(rng, 7), False),
+    ):
+        spec.pop("goal", None)
+        try:
+            Domain.from_dict(spec)
+        except templan.DomainError:
+            continue
+        exact = brute_count(spec)
+        for states in (1, 3, 10, 40):
+            try:
+                got = Domain.from_dict(spec).count(max_states=states)
+            except templan.BudgetExceededError as err:
+                assert err.lower_bound is not None
+                assert 0 <= err.lower_bound <= exact, spec
+                if sure:
+                    assert (err.lower_bound > 0) == (exact > 0), spec
+            else:
+                assert got == exact, spec

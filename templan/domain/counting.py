@@ -51,7 +51,10 @@ recursion on the depth of the model); values are memoised by state, so
 planner's prefix, used to step without dead ends and to sample uniformly)
 reuses everything :meth:`_Counter.count` computed.  A :class:`Budget`
 counts the states; when it runs out, the search finishes with what it has
-(unexplored states count as zero), which gives a proven lower bound.
+(unexplored states count as zero), which gives a proven lower bound; a
+state that would finish at zero first looks for valid completions depth
+first (:meth:`_Counter._witness`), so that one unexplored part of a product
+does not make the whole bound zero.
 
 References
 ----------
@@ -64,6 +67,7 @@ from __future__ import annotations
 
 import math
 import random
+import time
 from bisect import bisect_left, insort
 from collections.abc import Generator, Sequence
 from typing import TYPE_CHECKING, Any
@@ -628,6 +632,9 @@ class _Counter:
         self.budget: Budget | None = None  # the budget of the current question
         self.memo: dict[Key, Value] = {}
         self.prune_after = _PRUNE_AFTER
+        #: Set while :meth:`_witness` runs: the generators' sums stop at the
+        #: first successor with a valid completion (a lower bound, not a count).
+        self._first = False
         self._flat = _FlatStore()  # the blocks of the flat searches
         self._uinfo: dict[int, _UInfo] = {}
         self._seq_masks: dict[tuple[int, int], list[int]] = {}
@@ -760,6 +767,7 @@ class _Counter:
         clear = ~self.WL[c]
         last = j + 1 == len(kids)
         acc: Value = {}
+        first = self._first
         for o, cnt in tc.items():
             f2 = ((f & clear) | o) & keep
             if last:
@@ -767,6 +775,8 @@ class _Counter:
             else:
                 value = yield ("S", v, d, j + 1, f2)
                 _accumulate(acc, value, cnt)
+                if first and acc:
+                    return acc
         return acc
 
     def _gen_r(self, v: int, f: int) -> _Gen:
@@ -775,6 +785,8 @@ class _Counter:
         acc: Value = {}
         if allowed & FORWARD:
             _accumulate(acc, (yield ("S", v, 0, 0, f & keep)), 1)
+            if acc and self._first:
+                return acc
         if allowed & BACKWARD:
             _accumulate(acc, (yield ("S", v, 1, 0, f & keep)), 1)
         return acc
@@ -831,6 +843,7 @@ class _Counter:
         types = comp.types
         transfer = self._transfer
         comp_hub = comp.hub
+        first = self._first
         acc: Value = {}
         nb = len(blocks)
         # Hub facts read by what is left of each block, and ORs of them around
@@ -870,6 +883,8 @@ class _Counter:
                 value = yield ("C", v, cid, hub2, hd2, blocks)
                 if value:
                     _accumulate(acc, value, cnt)
+                    if first:
+                        return acc
         i = 0
         while i < nb:
             entry = blocks[i]
@@ -917,6 +932,8 @@ class _Counter:
                     value = yield ("C", v, cid, hub2, hd, blocks2)
                     if value:
                         _accumulate(acc, value, cnt * m)
+                        if first:
+                            return acc
             i += m
         return acc
 
@@ -1032,6 +1049,7 @@ class _Counter:
         r0, a0, d0 = before[nb]
         live = ((a0 & ~f) | (d0 & f)) & (r0 | out_dep)
         memo = self.memo
+        first = self._first
         acc: Value = {}
         i = 0
         while i < nb:
@@ -1071,8 +1089,16 @@ class _Counter:
                         else:
                             blocks2 = rest
                     else:
+                        # Only the blocks that touch a fact just settled change.
+                        gone = live & ~live2
                         masked = store.masked
-                        blocks2 = tuple(sorted([masked(j, live2) for j in (*rest, *pieces)]))
+                        touch = store.touch
+                        changed = [
+                            j if not touch[j] & gone else masked(j, live2)
+                            for j in (*rest, *pieces)
+                        ]
+                        changed.sort()
+                        blocks2 = tuple(changed)
                     key = ("P", v, cid, f2 & live2, blocks2)
                     got = memo.get(key)
                     value = (yield key) if got is None else got
@@ -1081,6 +1107,8 @@ class _Counter:
                         value = {o | settled: c for o, c in value.items()}
                 for o, c in value.items():
                     acc[o] = acc.get(o, 0) + c * m
+                if first and acc:
+                    return acc
             i += m
         return acc
 
@@ -1644,8 +1672,25 @@ class _Counter:
         return self._canon
 
     # -- the driver -----------------------------------------------------------------------
-    def value(self, key: Key, budget: Budget | None) -> Value:
-        """Evaluate the state `key` (memoised), on an explicit stack."""
+    def value(self, key: Key, budget: Budget | None, bound: bool = False) -> Value:
+        """Evaluate the state `key` (memoised), on an explicit stack.
+
+        When `budget` runs out, every frame on the stack finishes with what
+        it has, unexplored states counting zero, and :class:`_OutOfBudget`
+        carries the lower bound.  With `bound`, a frame that would then
+        finish at zero first looks for valid completions with
+        :meth:`_witness` (a twentieth more of the budget in all), so that
+        one unexplored part of a product does not make the bound zero.
+        """
+        if self._first:  # a count nested in a witness (_plain_count) is exact
+            self._first = False
+            try:
+                return self._value(key, budget, bound)
+            finally:
+                self._first = True
+        return self._value(key, budget, bound)
+
+    def _value(self, key: Key, budget: Budget | None, bound: bool) -> Value:
         memo = self.memo
         got = memo.get(key)
         if got is not None:
@@ -1666,6 +1711,7 @@ class _Counter:
         stack: list[tuple[Key, _Gen]] = [(key, self._gen(key))]
         send: Value | None = None
         partial: dict[Key, Value] | None = None  # lower-bound values, once out of budget
+        extra: _Allowance | None = None  # the witnesses' share, once out of budget
         while True:
             top_key, gen = stack[-1]
             try:
@@ -1680,6 +1726,10 @@ class _Counter:
                         if skey is not None:
                             shared.put(skey, result)
                 else:
+                    if not result and extra is not None and extra.left():
+                        result = self._witness(top_key, partial, extra)
+                        if not result:
+                            extra.tried.add(top_key)
                     partial[top_key] = result
                 if not stack:
                     if partial is not None:
@@ -1708,10 +1758,62 @@ class _Counter:
                     # states not reached count as zero, so the result is a
                     # lower bound (every counted order is a valid one).
                     partial = {}
+                    if bound:
+                        extra = _Allowance(budget)
                     send = {}
                     continue
             stack.append((request, self._gen(request)))
             send = None
+
+    def _witness(self, key: Key, partial: dict[Key, Value], extra: _Allowance) -> Value:
+        """A lower bound on the value of state `key` from valid completions found depth first.
+
+        The state's generators run as in :meth:`value`, except that a sum
+        (over the next action, an r-group's direction, a child's outputs)
+        stops at its first successor with a nonzero value: the result counts
+        the completions along one path, times the multinomials and the
+        multiplicities of alike blocks on the way, and every product's
+        factors.  Exact values (the memo) and the nonzero lower bounds
+        already found (`partial`, this method's earlier results) are used as
+        they are, and so are the zeros of the states a witness was looked for
+        before (``extra.tried``); the other states are explored, each new one
+        spending one unit of `extra`, and once it is gone the states left
+        count zero.  Nothing found here enters the memo.  O(states spent).
+        """
+        memo = self.memo
+        found = partial
+        tried = extra.tried
+        self._first = True
+        stack: list[tuple[Key, _Gen]] = [(key, self._gen(key))]
+        send: Value | None = None
+        try:
+            while True:
+                top_key, gen = stack[-1]
+                try:
+                    request = gen.send(send) if send is not None else next(gen)
+                except StopIteration as stop:
+                    result: Value = stop.value
+                    stack.pop()
+                    if not stack:
+                        return result
+                    if result:
+                        found[top_key] = result
+                    send = result
+                    continue
+                got = memo.get(request)
+                if got is None:
+                    got = found.get(request)
+                    if not got:
+                        got = {} if request in tried or not extra.spend() else None
+                if got is not None:
+                    send = got
+                    continue
+                stack.append((request, self._gen(request)))
+                send = None
+        except (_OutOfBudget, BudgetExceededError):  # a nested count (_plain_count) ran out
+            return {}
+        finally:
+            self._first = False
 
     # -- public operations ----------------------------------------------------------------
     def count(self, budget: Budget | None = None) -> int:
@@ -1722,7 +1824,7 @@ class _Counter:
         root = self.tree.root
         try:
             t = self._transfer(root, self.initial)
-            value = t if isinstance(t, dict) else self.value(t, budget)
+            value = t if isinstance(t, dict) else self.value(t, budget, bound=True)
         except _OutOfBudget as out:
             raise out.budget.error(self._finish(out.value)) from None
         return self._finish(value)
@@ -1989,6 +2091,46 @@ class _OutOfBudget(Exception):
         self.budget = budget
 
 
+class _Allowance:
+    """What the witnesses of a search out of budget may spend (internal).
+
+    A twentieth of the budget's states (at least 1,000) and of its seconds,
+    on top of it: :meth:`_Counter._witness` spends one unit per state.
+    """
+
+    __slots__ = ("deadline", "next_clock", "states", "tried")
+
+    def __init__(self, budget: Budget):
+        self.states: int | None = (
+            None if budget.max_states is None else max(1000, budget.max_states // 20)
+        )
+        self.deadline = (
+            None if budget.max_seconds is None else time.perf_counter() + budget.max_seconds / 20
+        )
+        self.next_clock = 0
+        #: States whose witness search found nothing (not looked for again).
+        self.tried: set[Key] = set()
+
+    def left(self) -> bool:
+        return self.states is None or self.states > 0
+
+    def spend(self) -> bool:
+        """Take one state; False once the allowance is gone."""
+        if self.states is not None:
+            if self.states <= 0:
+                return False
+            self.states -= 1
+        if self.deadline is not None:
+            self.next_clock -= 1
+            if self.next_clock <= 0:
+                self.next_clock = 256
+                if time.perf_counter() > self.deadline:
+                    self.states = 0
+                    self.deadline = None
+                    return False
+        return True
+
+
 def _unreachable(
     req: Sequence[int],
     add: Sequence[int],
@@ -2149,11 +2291,12 @@ class _FlatStore:
     to hash and to compare, equal blocks adjacent.
     """
 
-    __slots__ = ("ids", "infos", "masks", "sigs")
+    __slots__ = ("ids", "infos", "masks", "sigs", "touch")
 
     def __init__(self) -> None:
         self.ids: dict[_Sig, int] = {}
         self.sigs: list[_Sig] = []
+        self.touch: list[int] = []  # per id: the facts its actions read or write
         self.infos: list[_FlatBlock | None] = []
         self.masks: dict[tuple[int, int], int] = {}  # (id, live facts) -> id
 
@@ -2162,6 +2305,10 @@ class _FlatStore:
         if got is None:
             got = self.ids[block] = len(self.sigs)
             self.sigs.append(block)
+            t = 0
+            for r, a, d, _ in block:
+                t |= r | a | d
+            self.touch.append(t)
             self.infos.append(None)
         return got
 
@@ -2210,26 +2357,38 @@ def _bits(mask: int, out: list[int]) -> None:
 
 
 def _parts(masks: Sequence[int]) -> list[list[int]] | None:
-    """The items grouped by shared bits of their `masks` (as :meth:`_UnionFind.join_sharing`);
-    None when they are all one group (the usual case, found in a pass or two)."""
-    reach = masks[0]
-    left = range(1, len(masks))
+    """The items grouped by shared bits of their `masks`, or None when they are one group.
+
+    Groups in the order of their first items, items in increasing order (as
+    :meth:`_UnionFind.join_sharing` and :meth:`_UnionFind.groups`); an item
+    with an empty mask is a group of its own.  Each group grows by passes
+    over the items left, so the usual case (one group) takes a pass or two.
+    """
+    left = list(range(len(masks)))
+    groups = []
     while left:
-        rest = []
-        for i in left:
-            m = masks[i]
-            if m & reach:
-                reach |= m
-            else:
-                rest.append(i)
-        if len(rest) == len(left):
-            break
+        reach = masks[left[0]]
+        group = [left[0]]
+        rest = left[1:]
+        grew = True
+        while grew and rest:
+            grew = False
+            others = []
+            for i in rest:
+                m = masks[i]
+                if m & reach:
+                    reach |= m
+                    group.append(i)
+                    grew = True
+                else:
+                    others.append(i)
+            rest = others
+        if not groups and not rest:
+            return None
+        group.sort()
+        groups.append(group)
         left = rest
-    if not left:
-        return None
-    uf = _UnionFind(len(masks))
-    uf.join_sharing(masks)
-    return uf.groups(range(len(masks)))
+    return groups
 
 
 def _flat_dead(f: int, infos: Sequence[_FlatBlock]) -> bool:
