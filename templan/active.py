@@ -96,7 +96,10 @@ def question_bound(model: TEM) -> int:
 
     ``sum over s-groups of f(k) + sum over r-groups of g(k) + (groups - 1)``
 
-    questions, where a group has k children,
+    questions in its search (every question of a session made with
+    ``verify=False``; with ``verify=True``, the default, the final checks
+    come on top: up to three confirming plans and the rechecks), where a
+    group has k children,
     ``f(k) = 2^(k+1) - k - 2 - k(k+1)/2`` counts the ways to cut a run of
     consecutive children into two or more blocks, and
     ``g(k) = f(k) - 2^(k-1) + 1`` counts them over proper runs.  u-groups

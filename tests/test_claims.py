@@ -408,12 +408,21 @@ def test_a_session_ends_at_the_task_within_the_bound(seed: int) -> None:
     assert plain.questions_asked <= question_bound(learn([first]))
     checked = _session(tree, first, rng)
     assert checked.model == target and checked.conflicts == ()
+    search = [q for q, _ in checked.history if q.kind not in ("confirm", "recheck")]
+    assert len(search) <= question_bound(learn([first]))  # the checks come on top
     asking = _session(tree, first, rng, ask_for_demos=True)
     assert asking.model == target
     assert asking.cost == len(first) * asking.demos_shown + asking.questions_asked
     confirm = _session(tree, target, rng, verify=False)
     assert confirm.questions_asked == confirmation_questions(target)
     assert not any(ok for _, ok in confirm.history)
+
+
+def test_the_final_checks_come_on_top_of_the_bound() -> None:
+    """docs/active.md, Theorem 3: the bound counts the search; verify=True adds checks."""
+    for verify, asked in ((False, 5), (True, 10)):
+        session = _session(["s", ["a", "b", "c"]], ["a", "b", "c"], random.Random(0), verify=verify)
+        assert session.questions_asked == asked and question_bound(learn([["a", "b", "c"]])) == 5
 
 
 def test_the_teaching_set_rule_on_fresh_models() -> None:
