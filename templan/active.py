@@ -39,7 +39,7 @@ import math
 import os
 import random
 import sys
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import IO, TYPE_CHECKING, Any
 
 from ._tree import CLOSE, LEAF, OPEN, R, S, Tree, U
@@ -1058,6 +1058,15 @@ _DEMO_SHARE = 0.5
 #: weighed to find the share of its prior that the preconditions leave a demo
 #: to show (:meth:`TeachingSession._open_share`).
 _SHARE_LOOK = 1024
+#: The prior chance that the person performs demos by lazy traversal (uniform
+#: among the valid next actions at every step, the person of the thesis'
+#: Chapter 5) rather than uniformly among the valid plans; see
+#: :func:`_lazy_penalty`.  0 orders every s-group's cuttings by the prior alone.
+_LAZY_SHARE = 0.5
+#: The largest penalty (minus the log of a likelihood ratio) that
+#: :func:`_lazy_penalty` gives a cutting; it also bounds how many candidates
+#: :func:`_reranked` holds back.
+_LAZY_CAP = 6.0
 #: How many cuttings of an s-group :func:`_search_profile` looks at; the
 #: prior mass past them counts as found right after them (an underestimate).
 _PROFILE_CAP = 4096
@@ -1155,6 +1164,97 @@ def _hidden(k: int, k_demos: int, share: float = 1.0) -> float:
     """
     prior = share * k * k / (k * k + _HIDDEN_SCALE)
     return prior / k_demos / (prior / k_demos + 1 - prior)
+
+
+def _first_counts(tree: Tree) -> list[int]:
+    """How many actions each node of `tree` may start with, in the plans the tree accepts.
+
+    A leaf 1; an s-group its first child's; an r-group its first child's and
+    its last child's (it may run backwards); a u-group the sum over its
+    children.  O(nodes), children before parents (no recursion).
+
+    >>> from templan import parse
+    >>> model = parse("<[a b c] {d <e f>} g>")
+    >>> counts = _first_counts(model._tree)
+    >>> [counts[c] for c in model._tree.children[model._tree.root]]
+    [3, 2, 1]
+    """
+    kind, children = tree.kind, tree.children
+    counts = [1] * len(kind)
+    for v in reversed(tree.preorder):
+        kids = children[v]
+        assert kids is not None
+        if kind[v] == S:
+            counts[v] = counts[kids[0]]
+        elif kind[v] == R:
+            counts[v] = counts[kids[0]] + counts[kids[-1]]
+        else:
+            counts[v] = sum(counts[c] for c in kids)
+    return counts
+
+
+def _lazy_penalty(firsts: Sequence[int], k_demos: int) -> Callable[[_Candidate], float] | None:
+    """How much less likely K demos make each cutting of an s-group, or None if all alike.
+
+    The s-group's children start with ``firsts[i]`` actions each
+    (:func:`_first_counts`).  If a run of them is really an r-group of blocks
+    ``B1 .. Bm``, a person who performs demos by lazy traversal starts it
+    forwards with chance ``p = f(B1) / (f(B1) + f(Bm))`` (the actions that may
+    start ``B1``, against those that may start ``Bm``: a block of several
+    children is an s-group, started by its first child), and a person who
+    draws plans uniformly with chance 1/2.  Every one of the K demos ran the
+    group forwards (it is an s-group of the model), so the cutting's
+    likelihood is ``w(p) = (1 - L) 2^-K + L p^K`` with ``L = _LAZY_SHARE``.
+    The penalty is ``log w(p_max) - log w(p)`` (at most ``_LAZY_CAP``), 0 for
+    the likeliest cuttings: an r-group that lazy demos start at its wide end
+    stays hidden most often, and its cuttings come first among equals.
+    None when every child starts with as many actions (all cuttings alike).
+
+    >>> pen = _lazy_penalty([3, 1, 1], 3)
+    >>> pen(("A", 0, 0, 2, (1, 2))), round(pen(("A", 0, 1, 2, (1,))), 3)   # [abc]|d|e; d|e
+    (0.0, 0.783)
+    """
+    low, high = min(firsts), max(firsts)
+    if low == high or _LAZY_SHARE <= 0:
+        return None
+    lazy, k = _LAZY_SHARE, k_demos
+
+    def log_w(p: float) -> float:
+        return math.log((1 - lazy) * 0.5**k + lazy * p**k)
+
+    top = log_w(high / (high + low))
+
+    def penalty(cand: _Candidate) -> float:
+        _, _, a, _, cuts = cand
+        first, last = firsts[a], firsts[a + cuts[-1]]
+        return min(_LAZY_CAP, top - log_w(first / (first + last)))
+
+    return penalty
+
+
+def _reranked(
+    items: Iterator[tuple[float, _Candidate]], penalty: Callable[[_Candidate], float]
+) -> Iterator[tuple[float, _Candidate]]:
+    """`items` (by key) again, by key plus ``penalty(candidate)`` (>= 0), ties in their order.
+
+    A candidate is held back until the next key of `items` is above its own
+    key plus penalty, so at most those within ``_LAZY_CAP`` of the head wait.
+
+    >>> items = iter([(1.0, "x"), (2.0, "y"), (2.5, "z")])
+    >>> list(_reranked(items, {"x": 2.0, "y": 0.0, "z": 0.0}.get))
+    [(2.0, 'y'), (2.5, 'z'), (3.0, 'x')]
+    """
+    held: list[tuple[float, int, _Candidate]] = []
+    order = 0
+    head = next(items, None)
+    while head is not None or held:
+        while head is not None and (not held or head[0] <= held[0][0]):
+            key, cand = head
+            heapq.heappush(held, (key + penalty(cand), order, cand))
+            order += 1
+            head = next(items, None)
+        key, _, cand = heapq.heappop(held)
+        yield key, cand
 
 
 class _SizeFit:
@@ -1744,7 +1844,10 @@ class TeachingSession:
         (:func:`_allowed_candidates`, the same order): the others are
         surely hidden and need no last step (Theorem 4) unless they are
         two-block cuttings that a model above may dissolve, which it lists
-        in their place for :meth:`_hide_cutting`.
+        in their place for :meth:`_hide_cutting`.  Without a domain, an
+        s-group's cuttings come by key plus :func:`_lazy_penalty` (how much
+        less likely the demos seen make each), with K the demos seen when
+        the stream is made.
         """
         tree = self._tree
         k = len(tree.children[v])  # type: ignore[arg-type]
@@ -1756,7 +1859,22 @@ class TeachingSession:
                 inner = [tree.kind[c] != LEAF for c in kids]
                 whole = tree.parent[v] >= 0
                 return _Stream(S, k, _allowed_candidates(k, pairs, inner, whole))
+        if tree.kind[v] == S and self._domain is None:
+            kids = tree.children[v]
+            assert kids is not None
+            counts = self._first_counts()
+            penalty = _lazy_penalty([counts[c] for c in kids], self._k_demos())
+            if penalty is not None:
+                return _Stream(S, k, _reranked(_s_group_candidates(0, k), penalty))
         return _Stream(tree.kind[v], k)
+
+    def _first_counts(self) -> list[int]:
+        """:func:`_first_counts` of the current tree, made once per tree."""
+        tree = self._tree
+        counts = tree.cache.get("first_counts")
+        if counts is None:
+            counts = tree.cache["first_counts"] = _first_counts(tree)
+        return counts  # type: ignore[return-value]
 
     def _k_demos(self) -> int:
         """Demos seen: performed in the session, or those of the model it started from."""

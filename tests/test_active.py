@@ -1494,3 +1494,68 @@ def test_with_a_domain_the_allowed_streams_ask_the_same_questions() -> None:
             TeachingSession._new_stream = original  # type: ignore[method-assign]
         runs.append(([(q.plan, ok) for q, ok in session.history], session.demos, session.model))
     assert runs[0] == runs[1] and len(runs[0][0]) > 50
+
+
+# -- the person's lazy traversal in the order of the cuttings ----------------------------------
+def test_first_counts_match_the_plans() -> None:
+    """_first_counts: the actions each group may start with, against every plan (brute force)."""
+    from templan.active import _first_counts
+
+    rng = random.Random(5)
+    for n in range(1, 8):
+        for _ in range(12):
+            model = parse(ref_text(random_model(rng, n)))
+            tree = model._tree
+            counts = _first_counts(tree)
+            plans = list(model.plans())
+            for v in tree.preorder:
+                members = set(tree.names[tree.start[v] : tree.end[v] + 1])
+                firsts = {next(a for a in plan if a in members) for plan in plans}
+                assert counts[v] == len(firsts), (str(model), v)
+
+
+@given(
+    st.lists(st.tuples(st.floats(0, 20), st.floats(0, 6)), max_size=60),
+)
+@settings(max_examples=200, deadline=None)
+def test_reranked_is_the_stream_by_key_plus_penalty(pairs: list[tuple[float, float]]) -> None:
+    from templan.active import _reranked
+
+    keys = sorted(k for k, _ in pairs)
+    penalties = [p for _, p in pairs]
+    items = [(k, i) for i, k in enumerate(keys)]
+    out = list(_reranked(iter(items), lambda i: penalties[i]))
+    expected = sorted((keys[i] + penalties[i], i) for i in range(len(keys)))
+    assert [i for _, i in out] == [i for _, i in expected]
+    assert [k for k, _ in out] == [k for k, _ in expected]
+
+
+def test_lazy_start_chance_is_the_persons() -> None:
+    """A person who performs demos by lazy traversal starts {[a b c] d} at [a b c] with chance
+    3/4: the chance _lazy_penalty weighs, f(B1) / (f(B1) + f(Bm))."""
+    from templan.experiment import lazy_sample
+
+    task = parse("<{[a b c] d} e>")
+    rng = random.Random(3)
+    draws = 8000
+    forward = sum(lazy_sample(task, rng)[0] != "d" for _ in range(draws))
+    assert abs(forward / draws - 0.75) < 0.025
+
+
+def test_lazy_order_asks_fewer_questions(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The cuttings that lazy demos most likely left hidden come first among equals:
+    <{pick place} [cup saucer spoon]> from one demo asks 18 questions, 19 by the prior alone."""
+    import templan.active as active
+
+    task = parse("<{pick place} [cup saucer spoon]>")
+
+    def session_questions() -> int:
+        session = TeachingSession(["pick", "place", "cup", "saucer", "spoon"])
+        while (q := session.propose()) is not None:
+            session.answer(task.accepts(q.plan))
+        assert session.model == task
+        return session.questions_asked
+
+    assert session_questions() == 18
+    monkeypatch.setattr(active, "_LAZY_SHARE", 0.0)
+    assert session_questions() == 19
