@@ -2398,12 +2398,9 @@ class TeachingSession:
         is then kept as that plan (the model plus it learns `cover` again),
         a tenth or less of the memory of the model when thousands are.
         """
-        domain = self._domain
-        assert domain is not None
-        rng = self._rng
+        assert self._domain is not None
         if witness.cand[0] != "C":
-            forced = _forced(cover, witness)
-            plan = _domain_walk(domain, forced, rng, self._shared_counts)
+            plan = self._forced_walk(cover, witness)
             if plan is not None and plan not in self._asked:
                 return plan
             if plan is None:
@@ -2427,6 +2424,36 @@ class TeachingSession:
             return plan
         for plan in here.plans(limit=100_000):
             if not self._model.accepts(plan) and plan not in self._asked:
+                return plan
+        return None
+
+    def _forced_walk(self, cover: TEM, witness: _Witness) -> tuple[str, ...] | None:
+        """A valid plan of `cover` that the model rejects, uniform among them, or None.
+
+        Drawn from the models of :func:`_forced`; of two, one is chosen with
+        weight its number of valid plans.
+        """
+        domain = self._domain
+        assert domain is not None
+        rng = self._rng
+        models = _forced(cover, witness)
+        if len(models) > 1:
+            try:
+                weights = [self._count(m) for m in models]
+            except TemplanError:
+                weights = [1] * len(models)
+            total = sum(weights)
+            if total == 0:
+                return None
+            pick = rng.randrange(total)
+            i = 0
+            while pick >= weights[i]:
+                pick -= weights[i]
+                i += 1
+            models = [models[i]] + [m for j, m in enumerate(models) if j != i and weights[j]]
+        for model in models:
+            plan = _domain_walk(domain, model, rng, self._shared_counts)
+            if plan is not None:
                 return plan
         return None
 
@@ -3414,11 +3441,18 @@ def _with_model(domain: Domain, model: TEM) -> Domain:
     return with_model(domain, model)
 
 
-def _forced(cover: TEM, witness: _Witness) -> TEM:
-    """`cover` with its new r-group forced to run backwards (an s-group, reversed).
+def _forced(cover: TEM, witness: _Witness) -> list[TEM]:
+    """Models whose plans, together, are exactly the plans of `cover` that the model
+    before it rejects (disjoint, each a model of its own).
 
-    The plans of the result are exactly the plans of `cover` that the
-    model before it rejects.
+    A cutting of an s-group (``"A"``): `cover` with its new r-group forced to
+    run backwards (an s-group, reversed); the s-group it cuts keeps its order
+    whichever way the groups above run.  A run of an r-group's children made
+    a group (``"B"``): the run reads with the r-group in a model plan, so its
+    new plans are the r-group forwards with the run backwards, and the
+    r-group backwards with the run forwards: two models, each with both
+    fixed (forcing only the run, the r-group backwards would read it
+    backwards too, a plan of the model).
     """
     from .notation import parse
 
@@ -3429,30 +3463,38 @@ def _forced(cover: TEM, witness: _Witness) -> TEM:
         if tree.start[v] == lo and tree.end[v] == hi and tree.kind[v] == R:
             target = v
     assert target >= 0
-    out: list[str] = []
-    stack: list[int | str] = [tree.root]
+    parent = tree.parent[target] if witness.cand[0] == "B" else -1
+    assert parent < 0 or tree.kind[parent] == R
+    ways = [(True, -1)] if parent < 0 else [(True, False), (False, True)]
     names, kind, children = tree.names, tree.kind, tree.children
-    while stack:
-        x = stack.pop()
-        if isinstance(x, str):
-            out.append(x)
-            continue
-        if kind[x] == LEAF:
-            out.append(names[x])
-            continue
-        kids = children[x]
-        assert kids is not None
-        if x == target:
-            out.append("<")
-            stack.append(">")
-            stack.extend(kids)  # reversed order: the first child comes off last
-        else:
-            out.append(OPEN[kind[x]])
-            stack.append(CLOSE[kind[x]])
-            stack.extend(reversed(kids))
-    text = " ".join(out).replace("< ", "<").replace("{ ", "{").replace("[ ", "[")
-    text = text.replace(" >", ">").replace(" }", "}").replace(" ]", "]")
-    return parse(text)
+    out_models = []
+    for back, parent_back in ways:
+        out: list[str] = []
+        stack: list[int | str] = [tree.root]
+        while stack:
+            x = stack.pop()
+            if isinstance(x, str):
+                out.append(x)
+                continue
+            if kind[x] == LEAF:
+                out.append(names[x])
+                continue
+            kids = children[x]
+            assert kids is not None
+            if x == target or x == parent:
+                out.append("<")
+                stack.append(">")
+                # reversed order: the first child comes off the stack last
+                backwards = back if x == target else parent_back
+                stack.extend(kids if backwards else reversed(kids))
+            else:
+                out.append(OPEN[kind[x]])
+                stack.append(CLOSE[kind[x]])
+                stack.extend(reversed(kids))
+        text = " ".join(out).replace("< ", "<").replace("{ ", "{").replace("[ ", "[")
+        text = text.replace(" >", ">").replace(" }", "}").replace(" ]", "]")
+        out_models.append(parse(text))
+    return out_models
 
 
 def _domain_walk(

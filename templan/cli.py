@@ -2141,7 +2141,8 @@ def domain_best(
 
     A plan costs its actions' `cost:`, the travel between their `location:`s
     (`distances:`, from `start:`), and `transitions:` between actions that
-    directly follow each other. Exact; plans of equal cost in canonical order.
+    directly follow each other. Exact; plans of equal cost in lexicographic
+    order of the model's actions.
 
     \b
     Examples:

@@ -645,7 +645,9 @@ class Domain:
         """The `k` cheapest valid plans with their costs, cheapest first.
 
         Exact: no valid plan is cheaper than the first, and so on; plans of
-        equal cost come in the canonical order of :meth:`plans`.  The cost
+        equal cost come in lexicographic order of the model's actions
+        (``model.actions``), which is the order of :meth:`plans` with state
+        (without state :meth:`plans` follows ``TEM.plans()``).  The cost
         of a plan is :meth:`plan_cost`.
 
         Parameters

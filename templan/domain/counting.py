@@ -635,6 +635,12 @@ class _Counter:
         #: Set while :meth:`_witness` runs: the generators' sums stop at the
         #: first successor with a valid completion (a lower bound, not a count).
         self._first = False
+        #: Set while :meth:`count` runs: a nested count of a fact-free subtree
+        #: (:meth:`_plain_count`) that runs out of budget gives a lower bound
+        #: instead of raising, and sets `_inexact` so that nothing computed
+        #: from it enters the memo (the search then finishes as out of budget).
+        self._bounding = False
+        self._inexact = False
         self._flat = _FlatStore()  # the blocks of the flat searches
         self._uinfo: dict[int, _UInfo] = {}
         self._seq_masks: dict[tuple[int, int], list[int]] = {}
@@ -690,16 +696,60 @@ class _Counter:
                 stack.append((v, True))
                 stack.extend((k, False) for k in kids if k not in memo)
                 continue
-            if self.kind[v] == U and v in rules.u_preds and self.symmetric(v):
-                # Many children under precedences: the block search (with
-                # symmetry and hub children) instead of linear extensions.
-                value = self.value(("U", v, 0), self.budget).get(0, 0)
-            else:
-                value = node_count(tree, rules, v, self.budget)
-                for k in kids:
-                    value *= memo[k]
+            try:
+                if self.kind[v] == U and v in rules.u_preds and self.symmetric(v):
+                    # Many children under precedences: the block search (with
+                    # symmetry and hub children) instead of linear extensions.
+                    value = self.value(("U", v, 0), self.budget).get(0, 0)
+                else:
+                    value = node_count(tree, rules, v, self.budget)
+                    for k in kids:
+                        value *= memo[k]
+            except (_OutOfBudget, BudgetExceededError) as out:
+                if not self._bounding:
+                    raise
+                # Out of budget inside a count: a lower bound for `c`, kept out
+                # of the memo (the nested search's own bound, when it has one).
+                self._inexact = True
+                low = self._plain_bound(c)
+                if isinstance(out, _OutOfBudget) and v == c:
+                    low = max(low, out.value.get(0, 0))
+                return low
             memo[v] = value
         return memo[c]
+
+    def _plain_bound(self, c: int) -> int:
+        """A lower bound on :meth:`_plain_count` of `c` without search.
+
+        The product over the subtree's groups of what each allows at least:
+        the exact count where one is known, the directions of an r-group,
+        ``k!`` for a u-group without precedences, and one order (none if
+        they form a cycle) for a u-group under precedences.  O(subtree).
+        """
+        from math import factorial
+
+        rules, memo, children = self.rules, self._pc, self.children
+        zero = set(rules.zero_nodes)
+        total = 1
+        stack = [c]
+        while stack:
+            v = stack.pop()
+            got = memo.get(v)
+            kids = children[v]
+            if got is not None:
+                total *= got
+                continue
+            if kids is None:
+                continue
+            k = self.kind[v]
+            if v in zero:
+                return 0
+            if k == R:
+                total *= bin(rules.rdir[v]).count("1")
+            elif k == U and v not in rules.u_preds:
+                total *= factorial(len(kids))
+            stack.extend(kids)
+        return total
 
     def symmetric(self, v: int) -> bool:
         """Is u-group `v` big, under precedences, and made of blocks alike?
@@ -1094,8 +1144,7 @@ class _Counter:
                         masked = store.masked
                         touch = store.touch
                         changed = [
-                            j if not touch[j] & gone else masked(j, live2)
-                            for j in (*rest, *pieces)
+                            j if not touch[j] & gone else masked(j, live2) for j in (*rest, *pieces)
                         ]
                         changed.sort()
                         blocks2 = tuple(changed)
@@ -1719,6 +1768,11 @@ class _Counter:
             except StopIteration as stop:
                 result: Value = stop.value
                 stack.pop()
+                if partial is None and self._inexact:  # a nested count ran out
+                    assert budget is not None
+                    partial = {}
+                    if bound:
+                        extra = _Allowance(budget)
                 if partial is None:
                     memo[top_key] = result
                     if shared is not None:
@@ -1749,6 +1803,13 @@ class _Counter:
                 got = partial.get(request, {})
             if got is not None:
                 send = got
+                continue
+            if partial is None and self._inexact:  # a nested count ran out
+                assert budget is not None
+                partial = {}
+                if bound:
+                    extra = _Allowance(budget)
+                send = {}
                 continue
             if budget is not None:
                 try:
@@ -1822,11 +1883,19 @@ class _Counter:
             return 0
         self.budget = budget
         root = self.tree.root
+        self._bounding, self._inexact = budget is not None, False
+        inexact = False
         try:
             t = self._transfer(root, self.initial)
             value = t if isinstance(t, dict) else self.value(t, budget, bound=True)
         except _OutOfBudget as out:
             raise out.budget.error(self._finish(out.value)) from None
+        finally:
+            inexact = self._inexact
+            self._bounding = self._inexact = False
+        if inexact:  # the root itself is fact-free and its count ran out
+            assert budget is not None
+            raise budget.error(self._finish(value))
         return self._finish(value)
 
     def _finish(self, value: Value) -> int:
