@@ -1008,7 +1008,18 @@ def main() -> None:
     parser.add_argument(
         "--audit-every", type=int, default=25, help="ruled-out check after question 300: every k-th"
     )
+    parser.add_argument(
+        "--lazy-share",
+        type=float,
+        default=None,
+        help="templan.active._LAZY_SHARE for the sessions (0: the order of the cuttings by the"
+        " prior alone, as before 2026-12-18)",
+    )
     args = parser.parse_args()
+    if args.lazy_share is not None:
+        import templan.active
+
+        templan.active._LAZY_SHARE = args.lazy_share
     print(machine())
     for name in args.sections.split(","):
         t0 = time.perf_counter()
