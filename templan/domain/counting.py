@@ -104,6 +104,12 @@ _PRUNE_AFTER = 1000
 #: (every fact the search follows is a hub fact): their search is small
 #: whatever the choice, and trying the choices cost more than it.
 _SMALL_COMPONENT = 6
+#: A flat state lifts its readers (:meth:`_Counter._lift`) when they have at
+#: least this many sub-multisets, and lifts reader kinds while their
+#: sub-multisets number at most the second (a lifted state's value has one
+#: entry per sub-multiset).
+_MIN_LIFTED = 3
+_MAX_LIFTED = 256
 
 
 def _accumulate(acc: Value, value: Value, times: int) -> None:
@@ -414,7 +420,7 @@ def _store_key(key: Key, canon: list[int]) -> Key | None:
     (('S', 9, 0, 1, 5), None)
     """
     tag = key[0]
-    if tag == "C" or tag == "P":
+    if tag == "C" or tag == "P" or tag == "Q":
         return None
     if tag == "S":
         return ("S", canon[key[1]], *key[2:])
@@ -642,6 +648,7 @@ class _Counter:
         self._bounding = False
         self._inexact = False
         self._flat = _FlatStore()  # the blocks of the flat searches
+        self._lifted: dict[tuple, _Readers] = {}  # readers lifted out of flat states
         self._uinfo: dict[int, _UInfo] = {}
         self._seq_masks: dict[tuple[int, int], list[int]] = {}
         self._sig: list[int] | None = None
@@ -800,6 +807,8 @@ class _Counter:
             return self._gen_comp(key[1], key[2], key[3], key[4], key[5])
         if tag == "P":
             return self._gen_flat(key[1], key[2], key[3], key[4])
+        if tag == "Q":
+            return self._gen_lifted(key[1], key[2], key[3], key[4], key[5])
         if tag == "R":
             return self._gen_r(key[1], key[2])
         return self._gen_u(key[1], key[2])
@@ -894,6 +903,8 @@ class _Counter:
         transfer = self._transfer
         comp_hub = comp.hub
         first = self._first
+        # See _gen_flat: a witness at the root stops at a successor that meets the goal.
+        want = self.goal & comp.out_dep if first and v == self.tree.root else 0
         acc: Value = {}
         nb = len(blocks)
         # Hub facts read by what is left of each block, and ORs of them around
@@ -933,7 +944,7 @@ class _Counter:
                 value = yield ("C", v, cid, hub2, hd2, blocks)
                 if value:
                     _accumulate(acc, value, cnt)
-                    if first:
+                    if first and (not want or any(o & want == want for o in acc)):
                         return acc
         i = 0
         while i < nb:
@@ -982,7 +993,7 @@ class _Counter:
                     value = yield ("C", v, cid, hub2, hd, blocks2)
                     if value:
                         _accumulate(acc, value, cnt * m)
-                        if first:
+                        if first and (not want or any(o & want == want for o in acc)):
                             return acc
             i += m
         return acc
@@ -1077,6 +1088,13 @@ class _Counter:
                     sizes.append(size)
                     keys.append(("P", v, cid, f & t, tuple(blocks[i] for i in group)))
                 return (yield from _parts_value({0: _multinomial(sizes)}, keys))
+        if not self._first:
+            lifted = self._lift(blocks, infos)
+            if lifted is not None:
+                writers, rd = lifted
+                key = ("Q", v, cid, f, writers, rd.ids)
+                got = self.memo.get(key)
+                return rd.extract((yield key) if got is None else got)
         # ORs of the requires, adds and deletes of the blocks before and after
         # each position, so that a successor's live facts cost O(its block).
         before = [(0, 0, 0)] * (nb + 1)
@@ -1100,6 +1118,9 @@ class _Counter:
         live = ((a0 & ~f) | (d0 & f)) & (r0 | out_dep)
         memo = self.memo
         first = self._first
+        # A witness (first) stops at a successor that may meet the goal: at the
+        # root, the goal facts that may still change must be true at the end.
+        want = self.goal & out_dep & live if first and v == self.tree.root else 0
         acc: Value = {}
         i = 0
         while i < nb:
@@ -1156,10 +1177,255 @@ class _Counter:
                         value = {o | settled: c for o, c in value.items()}
                 for o, c in value.items():
                     acc[o] = acc.get(o, 0) + c * m
-                if first and acc:
+                if first and acc and (not want or any(o & want == want for o in acc)):
                     return acc
             i += m
         return acc
+
+    def _lift(self, blocks: tuple, infos: list[_FlatBlock]) -> tuple[tuple, _Readers] | None:
+        """The flat state's blocks split into writers and lifted readers, or None.
+
+        A *reader* is an action on its own (no precedence left) that requires
+        facts and writes none that matter.  Readers never change the facts,
+        so where they go in a plan only depends on the writers' sequence:
+        :meth:`_gen_lifted` counts the writers' orders and, for each, the ways
+        to place the readers at once, which takes the readers (and their
+        ``prod(k + 1)`` sub-multisets) out of the search state.  Reader kinds
+        are lifted while the product stays at most :data:`_MAX_LIFTED`; the
+        others stay with the writers.  None when fewer than
+        :data:`_MIN_LIFTED` sub-multisets would be lifted.
+        """
+        counts: dict[int, int] = {}
+        writers = []
+        for b, info in zip(blocks, infos):
+            if info.k == 1 and info.r and not info.a and not info.d:
+                counts[b] = counts.get(b, 0) + 1
+            else:
+                writers.append(b)
+        if not counts:
+            return None
+        size = 1
+        chosen = []
+        for b, k in counts.items():
+            if size * (k + 1) > _MAX_LIFTED:
+                writers.extend([b] * k)
+                continue
+            size *= k + 1
+            chosen.append((b, k))
+        if size < _MIN_LIFTED:
+            return None
+        writers.sort()
+        return tuple(writers), self._readers(tuple(chosen))
+
+    def _gen_lifted(self, v: int, cid: int, f: int, blocks: tuple, ids: tuple) -> _Gen:
+        """A flat state with its readers `ids` lifted (:meth:`_lift`): facts `f`, writers `blocks`.
+
+        The value is a polynomial in the readers: key ``out | e << shift``
+        (``e`` a sub-multiset of the readers, in :class:`_Readers` code) ->
+        the number of (writers' order, readers of `e` placed in its gaps)
+        pairs.  A reader may go in a gap where its requires hold, readers in
+        one gap in any order, so with ``Z(f)`` the sum of the reader kinds
+        enabled by facts `f`, a state's value is ``1 / (1 - Z(f))`` (the gap
+        before the next writer) times the sum of its successors' values, and
+        with no writer left just ``1 / (1 - Z(f))``; :meth:`_Readers.extract`
+        reads off the coefficient of all the readers.  Writers as in
+        :meth:`_gen_flat` (signatures, settled facts, dead states), except
+        that facts read by readers are followed even once settled, and the
+        state is not split into parts (readers see every writer).
+        """
+        rd = self._lifted[ids]
+        comp = self._u_info(v).comps[cid]
+        out_dep = comp.out_dep
+        nb = len(blocks)
+        if not nb:
+            return rd.gap(f, {f & out_dep: 1})
+        store = self._flat
+        info_of = store.info
+        infos = [info_of(i) for i in blocks]
+        if _flat_dead(f, infos):
+            return {}
+        rreads = rd.reads
+        need = rreads | out_dep
+        before = [(0, 0, 0)] * (nb + 1)
+        r0 = a0 = d0 = 0
+        for j in range(nb):
+            info = infos[j]
+            r0 |= info.r
+            a0 |= info.a
+            d0 |= info.d
+            before[j + 1] = (r0, a0, d0)
+        live = ((a0 & ~f) | (d0 & f)) & (r0 | need)
+        # Parts: writers tied by facts that may still change, each reader kind
+        # with the writers of the facts it reads; kinds whose facts are all
+        # settled are free.
+        rmasks = [m & live for m in rd.masks]
+        tied = [t for t, m in enumerate(rmasks) if m]
+        free = len(tied) < len(rmasks)
+        groups = _parts([info.t for info in infos] + [rmasks[t] for t in tied])
+        if groups is not None or free:
+            return (yield from self._lifted_parts(v, cid, f, blocks, infos, rd, tied, groups))
+        after = [(0, 0, 0)] * (nb + 1)
+        r0 = a0 = d0 = 0
+        for j in range(nb - 1, -1, -1):
+            info = infos[j]
+            r0 |= info.r
+            a0 |= info.a
+            d0 |= info.d
+            after[j] = (r0, a0, d0)
+        memo = self.memo
+        acc: Value = {}
+        i = 0
+        while i < nb:
+            b = blocks[i]
+            info = infos[i]
+            m = 1
+            while i + m < nb and blocks[i + m] == b:
+                m += 1
+            rest = blocks[:i] + blocks[i + 1 :]
+            br, ba, bd = before[i]
+            ar, aa, ad = after[i + m]
+            if m > 1:
+                br |= info.r
+                ba |= info.a
+                bd |= info.d
+            rest_r, rest_a, rest_d = br | ar, ba | aa, bd | ad
+            for r, a, d, pieces, rr, ra, rd_ in info.moves:
+                if r & ~f:
+                    continue
+                f2 = (f & ~d) | a
+                r2 = rest_r | rr
+                a2 = rest_a | ra
+                d2 = rest_d | rd_
+                live2 = ((a2 & ~f2) | (d2 & f2)) & (r2 | need)
+                if r2 & ~f2 & ~live2:
+                    continue  # a writer left requires a fact false for good
+                if not rest and not pieces:
+                    value: Value = rd.gap(f2, {f2 & out_dep: 1})
+                else:
+                    if live2 == live:
+                        if pieces:
+                            merged = list(rest)
+                            for piece in pieces:
+                                insort(merged, piece)
+                            blocks2 = tuple(merged)
+                        else:
+                            blocks2 = rest
+                    else:
+                        gone = live & ~live2
+                        masked = store.masked
+                        touch = store.touch
+                        changed = [
+                            j if not touch[j] & gone else masked(j, live2)
+                            for j in (*rest, *pieces)
+                        ]
+                        changed.sort()
+                        blocks2 = tuple(changed)
+                    # Facts the readers read stay in the state, settled or not.
+                    key = ("Q", v, cid, f2 & (live2 | rreads), blocks2, ids)
+                    got = memo.get(key)
+                    value = (yield key) if got is None else got
+                    settled = f2 & out_dep & ~live2
+                    if settled:
+                        value = {o | settled: c for o, c in value.items()}
+                for o, c in value.items():
+                    acc[o] = acc.get(o, 0) + c * m
+            i += m
+        return rd.gap(f, acc) if acc else acc
+
+    def _readers(self, ids: tuple) -> _Readers:
+        """The :class:`_Readers` of reader kinds `ids` ((block id, multiplicity) pairs)."""
+        rd = self._lifted.get(ids)
+        if rd is None:
+            info = self._flat.info
+            rd = _Readers(ids, [info(b).r for b, _ in ids], self.dyn.bit_length())
+            self._lifted[ids] = rd
+        return rd
+
+    def _lifted_parts(
+        self,
+        v: int,
+        cid: int,
+        f: int,
+        blocks: tuple,
+        infos: list[_FlatBlock],
+        rd: _Readers,
+        tied: list[int],
+        groups: list[list[int]] | None,
+    ) -> _Gen:
+        """A lifted state (see :meth:`_gen_lifted`) split into parts that no longer interact.
+
+        `groups` are the writer blocks (indices below ``len(blocks)``) and the
+        reader kinds `tied` to them (the indices after), grouped by the
+        facts that may still change; the kinds not in `tied` read only
+        settled facts, so they are free: one gap wherever they like if their
+        facts are true, none if not.  A part with readers is a lifted state,
+        one without a plain flat state.  The parts' words (writers, and
+        reader kinds as letters) interleave freely, so each sub-multiset
+        ``e`` of the readers gets the product of the parts' coefficients of
+        their share of ``e``, times the multinomial of the parts' lengths
+        (free readers: their words, ``|e0|! / prod e0[t]!``).
+        O(product of the parts' value sizes).
+        """
+        nb = len(blocks)
+        if groups is None:
+            groups = [list(range(nb + len(tied)))]
+        parts = []
+        for group in groups:
+            t = 0
+            size = 0
+            writers = []
+            kinds = []
+            for i in group:
+                if i < nb:
+                    t |= infos[i].t
+                    size += infos[i].k
+                    writers.append(blocks[i])
+                else:
+                    kinds.append(tied[i - nb])
+            if kinds:
+                sub = self._readers(tuple(rd.ids[k] for k in kinds))
+                key: Key = ("Q", v, cid, f & (t | sub.reads), tuple(writers), sub.ids)
+                parts.append((key, rd.convert(sub, kinds), size))
+            else:
+                parts.append((("P", v, cid, f & t, tuple(writers)), None, size))
+        shift = rd.shift
+        low = (1 << shift) - 1
+        memo = self.memo
+        comb = math.comb
+        # (facts left, code of the readers placed, letters so far) -> words
+        acc: dict[tuple[int, int, int], int] = {(0, 0, 0): 1}
+        for key, conv, size in parts:
+            got = memo.get(key)
+            value = (yield key) if got is None else got
+            if not value:
+                return {}
+            if conv is None:
+                terms = [(o, 0, size, c) for o, c in value.items()]
+            else:
+                terms = []
+                for kk, c in value.items():
+                    pc, nr = conv[kk >> shift]
+                    terms.append((kk & low, pc, size + nr, c))
+            new: dict[tuple[int, int, int], int] = {}
+            for (o, pc, n), c in acc.items():
+                for o2, pc2, n2, c2 in terms:
+                    k2 = (o | o2, pc + pc2, n + n2)
+                    new[k2] = new.get(k2, 0) + c * c2 * comb(n + n2, n2)
+            acc = new
+        on = [t for t in range(len(rd.masks)) if t not in tied and not rd.masks[t] & ~f]
+        if on:
+            terms2 = rd.words(on)
+            new = {}
+            for (o, pc, n), c in acc.items():
+                for pc2, n2, w in terms2:
+                    k2 = (o, pc + pc2, n + n2)
+                    new[k2] = new.get(k2, 0) + c * w * comb(n + n2, n2)
+            acc = new
+        out: Value = {}
+        for (o, pc, _), c in acc.items():
+            kk = o | pc << shift
+            out[kk] = out.get(kk, 0) + c
+        return out
 
     def _dead(self, comp: _Component, hub: int, hd: int, blocks: tuple) -> bool:
         """Is the component state (hub facts, hub children done, blocks) proved dead?
@@ -1889,14 +2155,46 @@ class _Counter:
             t = self._transfer(root, self.initial)
             value = t if isinstance(t, dict) else self.value(t, budget, bound=True)
         except _OutOfBudget as out:
-            raise out.budget.error(self._finish(out.value)) from None
+            bound = self._finish(out.value)
+            if not bound and self._plan_exists(out.budget):
+                bound = 1
+            raise out.budget.error(bound) from None
         finally:
             inexact = self._inexact
             self._bounding = self._inexact = False
         if inexact:  # the root itself is fact-free and its count ran out
             assert budget is not None
-            raise budget.error(self._finish(value))
+            bound = self._finish(value)
+            if not bound and self._plan_exists(budget):
+                bound = 1
+            raise budget.error(bound)
         return self._finish(value)
+
+    def _plan_exists(self, budget: Budget) -> bool:
+        """Does a depth-first search find a valid plan (goal included) within a share of `budget`?
+
+        The fallback of a lower bound that came out zero: the structural
+        witnesses follow one path per group, so a model whose first group
+        leaves the next one no valid start, or a goal the path misses, leaves
+        them nothing; :meth:`~templan.domain.planner._Engine.viable` searches
+        whole plans (memoised, stops at the first), on a twentieth of the
+        budget's states (at least 1,000) and seconds, like the witnesses.
+        """
+        from ..execute import Executor
+        from .budget import Budget
+
+        viable = getattr(self.eng, "viable", None)
+        if viable is None:  # a compiled model of a teaching session (count_tree)
+            return False
+        share = Budget(
+            "count",
+            max_states=None if budget.max_states is None else max(1000, budget.max_states // 20),
+            max_seconds=None if budget.max_seconds is None else budget.max_seconds / 20,
+        )
+        try:
+            return bool(viable(Executor(self.eng.model), 0, self.eng.initial, share))
+        except BudgetExceededError:
+            return False
 
     def _finish(self, value: Value) -> int:
         goal = self.goal
@@ -2416,6 +2714,127 @@ class _FlatStore:
             return None
         ids = sorted(self.masked(self.id(tuple(b)), live) for b in blocks)
         return f & out_dep & ~live, ("P", v, cid, f & live, tuple(ids))
+
+
+class _Readers:
+    """Readers lifted out of a flat search (internal; see :meth:`_Counter._lift`).
+
+    `ids` are (block id, multiplicity k) per reader kind, `masks` the facts
+    each kind requires.  A sub-multiset ``e`` of the readers (``e[t] <= k[t]``
+    of kind t) is coded ``sum(e[t] * strides[t])``; a lifted state's value
+    keys are ``out | code << shift``.
+    """
+
+    __slots__ = (
+        "_conv",
+        "full",
+        "ids",
+        "labels",
+        "masks",
+        "ops",
+        "reads",
+        "shift",
+        "size",
+        "strides",
+    )
+
+    def __init__(self, ids: tuple, masks: list[int], shift: int):
+        self.ids = ids
+        self.masks = masks
+        strides = []
+        size = 1
+        labels = 1
+        reads = 0
+        for (_, k), m in zip(ids, masks):
+            strides.append(size)
+            size *= k + 1
+            labels *= math.factorial(k)
+            reads |= m
+        self.strides, self.size, self.labels, self.reads = strides, size, labels, reads
+        self.full = sum(k * st for (_, k), st in zip(ids, strides))  # the code of all readers
+        self.shift = shift
+        #: facts & reads -> (code, code - stride) for each enabled kind, by code
+        self.ops: dict[int, list[tuple[int, int]]] = {}
+        self._conv: dict[tuple[int, ...], list[tuple[int, int]]] = {}
+
+    def _ops(self, f: int) -> list[tuple[int, int]]:
+        fr = f & self.reads
+        got = self.ops.get(fr)
+        if got is None:
+            on = [
+                (st, k + 1)
+                for m, st, (_, k) in zip(self.masks, self.strides, self.ids)
+                if not m & ~fr
+            ]
+            got = [
+                (code, code - st) for code in range(self.size) for st, k1 in on if code // st % k1
+            ]
+            self.ops[fr] = got
+        return got
+
+    def gap(self, f: int, acc: Value) -> Value:
+        """`acc` times ``1 / (1 - Z(f))``: the readers placed in one gap with facts `f`.
+
+        ``Q = acc + Z(f) Q`` solved by increasing code (every ``e - e_t`` comes
+        first); truncated at all the readers.  O(outs * size * kinds).
+        """
+        ops = self._ops(f)
+        if not ops:
+            return acc
+        shift = self.shift
+        low = (1 << shift) - 1
+        size = self.size
+        by_out: dict[int, list[int]] = {}
+        for key, c in acc.items():
+            o = key & low
+            vec = by_out.get(o)
+            if vec is None:
+                vec = by_out[o] = [0] * size
+            vec[key >> shift] += c
+        out: Value = {}
+        for o, vec in by_out.items():
+            for c, p in ops:
+                x = vec[p]
+                if x:
+                    vec[c] += x
+            for code, x in enumerate(vec):
+                if x:
+                    out[o | code << shift] = x
+        return out
+
+    def convert(self, sub: _Readers, kinds: list[int]) -> list[tuple[int, int]]:
+        """Per code of `sub` (this one's `kinds`, in order): (code here, readers in it)."""
+        key = tuple(kinds)
+        got = self._conv.get(key)
+        if got is None:
+            got = []
+            for code in range(sub.size):
+                pc = n = 0
+                for j, t in enumerate(kinds):
+                    e = code // sub.strides[j] % (sub.ids[j][1] + 1)
+                    pc += e * self.strides[t]
+                    n += e
+                got.append((pc, n))
+            self._conv[key] = got
+        return got
+
+    def words(self, kinds: list[int]) -> list[tuple[int, int, int]]:
+        """(code, readers, words) of every sub-multiset of `kinds`: its orders as kinds."""
+        terms = [(0, 0, 1, 1)]  # code, readers, n!, prod e!
+        for t in kinds:
+            st, k = self.strides[t], self.ids[t][1]
+            terms = [
+                (pc + e * st, n + e, 0, den * math.factorial(e))
+                for pc, n, _, den in terms
+                for e in range(k + 1)
+            ]
+        return [(pc, n, math.factorial(n) // den) for pc, n, _, den in terms]
+
+    def extract(self, value: Value) -> Value:
+        """The plain value: the coefficient of all the readers, times their labellings."""
+        shift, full, labels = self.shift, self.full, self.labels
+        low = (1 << shift) - 1
+        return {key & low: c * labels for key, c in value.items() if key >> shift == full}
 
 
 def _bits(mask: int, out: list[int]) -> None:
