@@ -143,6 +143,7 @@ def test_lifted_counts_match_every_permutation(
 ) -> None:
     monkeypatch.setattr(counting, "_PRUNE_AFTER", prune_after)
     monkeypatch.setattr(counting, "_MAX_LIFTED", max_lifted)
+    monkeypatch.setattr(counting, "_MIN_LIFTED", 2)  # lift a single reader too
     rng = random.Random(9100 + seed)
     for _ in range(4):
         spec = reader_spec(rng, rng.randint(8, 11))
@@ -156,8 +157,9 @@ def test_lifted_counts_match_every_permutation(
 def test_the_lifting_runs_on_these_domains(
     monkeypatch: pytest.MonkeyPatch, lifted_states: list[int]
 ) -> None:
-    # So that the comparisons above test it: 11 of these 48 domains lift readers.
+    # So that the comparisons above test it: 13 of these 48 domains lift readers.
     monkeypatch.setattr(counting, "_PRUNE_AFTER", 0)
+    monkeypatch.setattr(counting, "_MIN_LIFTED", 2)
     lifted = 0
     for seed in range(12):
         rng = random.Random(9100 + seed)
@@ -180,6 +182,7 @@ def test_the_oracle_is_the_sum_over_permutations(seed: int) -> None:
 @pytest.mark.parametrize("seed", range(6))
 def test_sample_and_plans_on_lifted_domains(seed: int, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(counting, "_PRUNE_AFTER", 0)
+    monkeypatch.setattr(counting, "_MIN_LIFTED", 2)
     rng = random.Random(9200 + seed)
     spec = reader_spec(rng, 8)
     expected = {p for p in itertools.permutations(spec["actions"]) if valid(spec, p)}

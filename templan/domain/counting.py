@@ -108,7 +108,7 @@ _SMALL_COMPONENT = 6
 #: least this many sub-multisets, and lifts reader kinds while their
 #: sub-multisets number at most the second (a lifted state's value has one
 #: entry per sub-multiset).
-_MIN_LIFTED = 3
+_MIN_LIFTED = 6
 _MAX_LIFTED = 256
 
 
@@ -1091,10 +1091,9 @@ class _Counter:
         if not self._first:
             lifted = self._lift(blocks, infos)
             if lifted is not None:
+                # The lifted state runs in this frame (memoised as this state).
                 writers, rd = lifted
-                key = ("Q", v, cid, f, writers, rd.ids)
-                got = self.memo.get(key)
-                return rd.extract((yield key) if got is None else got)
+                return rd.extract((yield from self._gen_lifted(v, cid, f, writers, rd.ids)))
         # ORs of the requires, adds and deletes of the blocks before and after
         # each position, so that a successor's live facts cost O(its block).
         before = [(0, 0, 0)] * (nb + 1)
