@@ -2285,9 +2285,7 @@ class TeachingSession:
         for i in self._order_index().with_order(tree, v, order):
             if non_flip[i] == cuts and all(x == v for x in broken_nodes(tree, pos[i])):
                 return None  # an invalid answer lies in it
-        cover = self._model.copy()
-        cover.add(plan)
-        return self._domain_plan(cover, witness, plan)
+        return self._domain_plan(None, witness, plan)  # the cover is learnt only if need be
 
     def _surely_hidden(self, cand: _Candidate) -> bool:
         """:func:`_hidden_cover` of `cand` on the current tree, kept per group signature.
@@ -2390,22 +2388,34 @@ class TeachingSession:
         return orders
 
     def _domain_plan(
-        self, cover: TEM, witness: _Witness, shown: tuple[str, ...] | None = None
+        self, cover: TEM | None, witness: _Witness, shown: tuple[str, ...] | None = None
     ) -> tuple[str, ...] | None:
         """A plan of `cover`, not of the model, valid under the domain; None if none is.
 
         `shown` is the question's plan of `cover`, if known: a cover put aside
         is then kept as that plan (the model plus it learns `cover` again),
-        a tenth or less of the memory of the model when thousands are.
+        a tenth or less of the memory of the model when thousands are.  With
+        `shown`, `cover` may be None: a cutting or a run of an r-group is
+        walked on forced models made from the model's own tree
+        (:func:`_forced_of`), and the cover is learnt only if the walk
+        draws a plan asked before.
         """
         assert self._domain is not None
         if witness.cand[0] != "C":
-            plan = self._forced_walk(cover, witness)
+            plan = self._forced_walk(witness)
             if plan is not None and plan not in self._asked:
                 return plan
             if plan is None:
-                self._hide(cover if shown is None else shown, witness)
+                if shown is None:
+                    assert cover is not None
+                    self._hide(cover, witness)
+                else:
+                    self._hide(shown, witness)
                 return None
+        if cover is None:
+            assert shown is not None
+            cover = self._model.copy()
+            cover.add(shown)
         mine = self._domain_count()
         try:
             if self._count(cover) == mine:
@@ -2427,16 +2437,17 @@ class TeachingSession:
                 return plan
         return None
 
-    def _forced_walk(self, cover: TEM, witness: _Witness) -> tuple[str, ...] | None:
-        """A valid plan of `cover` that the model rejects, uniform among them, or None.
+    def _forced_walk(self, witness: _Witness) -> tuple[str, ...] | None:
+        """A valid plan of `witness`'s cover that the model rejects, uniform among them, or None.
 
-        Drawn from the models of :func:`_forced`; of two, one is chosen with
-        weight its number of valid plans.
+        Drawn from the models of :func:`_forced` (made from the model's own
+        tree by :func:`_forced_of`, without learning the cover); of two, one
+        is chosen with weight its number of valid plans.
         """
         domain = self._domain
         assert domain is not None
         rng = self._rng
-        models = _forced(cover, witness)
+        models = _forced_of(self._tree, witness.cand)
         if len(models) > 1:
             try:
                 weights = [self._count(m) for m in models]
@@ -3495,6 +3506,62 @@ def _forced(cover: TEM, witness: _Witness) -> list[TEM]:
         text = text.replace(" >", ">").replace(" }", "}").replace(" ]", "]")
         out_models.append(parse(text))
     return out_models
+
+
+def _forced_of(tree: Tree, cand: _Candidate) -> list[TEM]:
+    """:func:`_forced` of the cover of `cand`, made from the model's own `tree`.
+
+    The cover's plans outside the model are the model's with the group's
+    children in one order (or, for a run of an r-group's children, ``"B"``,
+    one of two): for a cutting (``"A"``) the run's blocks reversed, each
+    block's children in order, the group an s-group as before (the new
+    r-group, forced backwards, and its s-group blocks merge into it); for
+    ``"B"`` the r-group becomes an s-group of its children with the run
+    reversed, or all of them reversed but the run.  So each forced model is
+    the model with that one group's children reordered and the group an
+    s-group (merged into its parent when that is an s-group too), numbered
+    as parsing the notation of :func:`_forced`'s model numbers it: the same
+    tree (``tests/test_active.py``), without learning the cover and without
+    printing and parsing.  O(n) per model.
+    """
+    from .model import TEM
+    from .notation import _build
+
+    typ, v, a, b, cuts = cand
+    kids = tree.children[v]
+    assert kids is not None
+    edges = (0, *cuts, b - a + 1)
+    run: list[int] = []
+    for x, y in reversed(list(zip(edges, edges[1:]))):
+        run.extend(kids[a + x : a + y])
+    orders = [[*kids[:a], *run, *kids[b + 1 :]]]
+    if typ == "B":
+        orders.append([*reversed(kids[b + 1 :]), *kids[a : b + 1], *reversed(kids[:a])])
+    names, kind, children = tree.names, tree.kind, tree.children
+    out = []
+    for seq in orders:
+        order: list[str] = []  # the actions in the forced model's reference order
+        top: list[Any] = []
+        # Each frame: the items of a group being filled and the nodes still to visit
+        # (last one first); a leaf becomes its number, a group a [kind, items] list.
+        stack: list[tuple[list[Any], list[int]]] = [(top, [tree.root])]
+        while stack:
+            items, todo = stack[-1]
+            if not todo:
+                stack.pop()
+                continue
+            x = todo.pop()
+            if kind[x] == LEAF:
+                items.append(len(order))
+                order.append(names[x])
+                continue
+            group: list[Any] = [S if x == v else kind[x], []]
+            items.append(group)
+            inner = seq if x == v else children[x]
+            assert inner is not None
+            stack.append((group[1], list(reversed(inner))))
+        out.append(TEM._from_tree(_build(order, {}, top[0])))
+    return out
 
 
 def _domain_walk(

@@ -1559,3 +1559,65 @@ def test_lazy_order_asks_fewer_questions(monkeypatch: pytest.MonkeyPatch) -> Non
     assert session_questions() == 18
     monkeypatch.setattr(active, "_LAZY_SHARE", 0.0)
     assert session_questions() == 19
+
+
+def test_the_forced_models_made_from_the_models_tree_are_those_of_the_cover() -> None:
+    """``_forced_of`` builds, from the model's own tree and without learning the cover,
+    the same trees as ``_forced`` makes by printing the cover and parsing it (same
+    numbering of actions and groups), for cuttings and r-group runs of random models;
+    and their plans are exactly the cover's plans that the model rejects, none twice."""
+    from templan.active import _candidates, _forced, _forced_of, _witness
+
+    rng = random.Random(23)
+    checked = {"A": 0, "B": 0}
+    for _ in range(150):
+        n = rng.randint(2, 9)
+        model = parse(ref_text(random_model(rng, n)))
+        tree = model._require()
+        for number, cand in enumerate(_candidates(tree)):
+            if number >= 60:
+                break
+            if cand[0] == "C":
+                continue
+            witness = _witness(tree, tree, cand)
+            cover = model.copy()
+            cover.add(tuple(tree.names[i] for i in witness.order(n)))
+            direct, made = _forced_of(tree, cand), _forced(cover, witness)
+            assert len(direct) == len(made) == (2 if cand[0] == "B" else 1)
+            for got, want in zip(direct, made):
+                g, w = got._require(), want._require()
+                for field in ("names", "kind", "children", "start", "end", "root", "preorder"):
+                    assert getattr(g, field) == getattr(w, field), (str(cover), cand, field)
+            plans = [set(m.plans()) for m in direct]
+            assert sum(map(len, plans)) == len(set().union(*plans))
+            assert set().union(*plans) == {p for p in cover.plans() if not model.accepts(p)}
+            checked[cand[0]] += 1
+    assert checked["A"] > 500 and checked["B"] > 100
+
+
+@pytest.mark.parametrize(("n", "seed"), [(20, 3), (20, 5), (40, 5)])
+def test_with_a_domain_no_search_question_asks_a_plan_the_model_accepts(n: int, seed: int) -> None:
+    """A "reorder" question about a run of an r-group's children asks a plan the model
+    rejects (before 1402523 the r-group around the run was left free, and 10 of
+    random_20 seed 3's questions, 13 of random_40 seed 5's, asked a plan of the model)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    from random_domains import random_state_domain
+
+    from templan.active import _with_model
+
+    rng = random.Random(seed)
+    domain = random_state_domain(n, rng)
+    free = _with_model(domain, parse("[" + " ".join(domain.actions) + "]"))
+    session = TeachingSession(tuple(domain.sample(rng)), domain=domain, ask_for_demos=True)
+    draw = random.Random(0)
+    asked = 0
+    while (item := session.propose()) is not None:
+        if isinstance(item, DemoRequest):
+            session.add_demo(tuple(domain.sample(draw)))
+            continue
+        if item.kind in ("reverse", "reorder", "split"):
+            assert not session.model.accepts(item.plan), (item.number, item.plan)
+            asked += 1
+        session.answer(free.accepts(item.plan) and domain.model.accepts(item.plan))
+    assert asked > 20
+    assert _with_model(domain, session.model).count() == domain.count()
