@@ -12,7 +12,7 @@ order", "not reversible") and the actions that were expected there.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Container, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -49,6 +49,11 @@ class Problem:
         :class:`PlanCheck` then does not list as missing again.
     detail : str
         A sentence with more context, possibly empty.
+    count : int
+        How many times the plan has this problem: an action repeated (or an
+        unknown action written) many times is one problem, at its first
+        place, with the number of times (so that a plan of two million
+        ``'a'`` is two problems, not two million).
     """
 
     position: int | None
@@ -57,6 +62,7 @@ class Problem:
     group: str | None = None
     expected: tuple[str, ...] = ()
     detail: str = ""
+    count: int = 1
 
     def __str__(self) -> str:
         where = f"position {self.position}: " if self.position is not None else ""
@@ -73,8 +79,12 @@ class Problem:
             text = f"missing action {short_repr(self.action)}"
         elif self.reason == "repeated":
             text = f"{where}{short_repr(self.action)} is repeated"
+            if self.count > 1:
+                text += f" {self.count:,} times"
         elif self.reason == "unknown action":
             text = f"{where}unknown action {short_repr(self.action)}"
+            if self.count > 1:
+                text += f" ({self.count:,} times)"
         else:
             text = f"{where}{short_repr(self.action)}: {self.reason}"
         if self.detail:
@@ -138,6 +148,7 @@ class PlanCheck:
                     "reason": p.reason,
                     "group": p.group,
                     "expected": list(p.expected),
+                    "count": p.count,
                     "message": str(p),
                 }
                 for p in self.problems
@@ -254,12 +265,60 @@ def _abbreviate(tree: Tree, node: int, limit: int = 12) -> str:
     return f"{OPEN[k]}{head} ... {tail}{CLOSE[k]} ({len(names)} actions)"
 
 
-def _joined(word: str, names: Sequence[str]) -> list[str] | None:
-    """`word` cut into two or more of `names` (each at most once), if it can be."""
+def scan_plan(
+    seq: Sequence[object], known: Container[object]
+) -> tuple[list[Problem], dict[str, int]]:
+    """The unknown and repeated actions of `seq`, and the first position of each known one.
+
+    An action repeated many times (or an unknown one written many times) is
+    one :class:`Problem` at its first repeat (first place), whose ``count``
+    says how many times: memory stays proportional to the distinct names.
+    O(len(seq)).
+    """
+    problems: list[Problem] = []
+    seen: dict[str, int] = {}
+    again: dict[str, int] = {}  # repeated (or unknown) name -> index in problems
+    counts: dict[int, int] = {}  # index in problems -> times, when more than once
+    for p, a in enumerate(seq):
+        if not isinstance(a, str):
+            problems.append(Problem(p, repr(a), "unknown action"))
+            continue
+        if a in known:
+            first = seen.get(a)
+            if first is None:
+                seen[a] = p
+                continue
+            i = again.get(a)
+            if i is None:
+                again[a] = len(problems)
+                problems.append(Problem(p, a, "repeated", detail=f"first at position {first}"))
+                continue
+        else:
+            i = again.get(a)
+            if i is None:
+                again[a] = len(problems)
+                problems.append(Problem(p, a, "unknown action"))
+                continue
+        counts[i] = counts.get(i, 1) + 1
+    for i, times in counts.items():
+        old = problems[i]
+        problems[i] = Problem(old.position, old.action, old.reason, detail=old.detail, count=times)
+    return problems, seen
+
+
+#: Unknown actions for which :func:`_explain_unknown` looks for the missing
+#: action they stand for (past that many, the plan is not a few typos).
+_EXPLAINED = 100
+
+
+def _joined(word: str, known: Container[str], lengths: Sequence[int]) -> list[str] | None:
+    """`word` cut into two or more `known` names (each at most once), if it can be.
+
+    `lengths` are the lengths of the known names, increasing (the pieces
+    tried): O(len(word) * len(lengths)) look-ups.
+    """
     if len(word) > 2000:
         return None
-    known = set(names)
-    longest = max(map(len, names), default=0)
     # reach[i]: the cut of word[:i] into names, found left to right (dynamic programming)
     reach: list[list[str] | None] = [None] * (len(word) + 1)
     reach[0] = []
@@ -267,7 +326,10 @@ def _joined(word: str, names: Sequence[str]) -> list[str] | None:
         cut = reach[i]
         if cut is None:
             continue
-        for j in range(i + 1, min(len(word), i + longest) + 1):
+        for size in lengths:
+            j = i + size
+            if j > len(word):
+                break
             piece = word[i:j]
             if piece in known and piece not in cut and reach[j] is None:
                 reach[j] = [*cut, piece]
@@ -282,32 +344,44 @@ def _explain_unknown(problems: list[Problem], missing: Sequence[str]) -> list[Pr
     one missing action is left) gets it as `expected`, with "did you mean"
     as its detail; a word made of several missing actions gets them all,
     with "written together".  :class:`PlanCheck` then does not print those
-    missing actions again: one typo, one message.
+    missing actions again: one typo, one message.  Only the first
+    ``_EXPLAINED`` (100) unknown actions are looked at (more are no typos),
+    so that this stays O(100 * missing).
     """
     from .errors import close_matches
 
     left = list(missing)
+    left_set = set(left)
+    lengths = sorted({len(a) for a in left})
     found: dict[int, tuple[tuple[str, ...], str]] = {}  # index in problems -> expected, detail
+    tried = 0
     for i, problem in enumerate(problems):
         word = problem.action
         if problem.reason != "unknown action" or word is None or not left:
             continue
+        tried += 1
+        if tried > _EXPLAINED:
+            break
         match = close_matches(word, left, n=1)
         if match:
             left.remove(match[0])
+            left_set.discard(match[0])
             found[i] = ((match[0],), f"did you mean {match[0]!r}?")
             continue
-        parts = _joined(word, left)
+        parts = _joined(word, left_set, lengths)
         if parts is not None:
             for part in parts:
                 left.remove(part)
+                left_set.discard(part)
             found[i] = (tuple(parts), f"{len(parts)} actions written together? separate them "
                         "with spaces")  # fmt: skip
     rest = [i for i, p in enumerate(problems) if p.reason == "unknown action" and i not in found]
     if len(rest) == 1 and len(left) == 1:  # the only way to complete the plan
         found[rest[0]] = ((left[0],), f"did you mean {left[0]!r}?")
     return [
-        Problem(p.position, p.action, p.reason, expected=found[i][0], detail=found[i][1])
+        Problem(
+            p.position, p.action, p.reason, expected=found[i][0], detail=found[i][1], count=p.count
+        )
         if i in found
         else p
         for i, p in enumerate(problems)
@@ -324,17 +398,7 @@ def check(model: TEM, plan: Sequence[str]) -> PlanCheck:
     seq = tuple(check_sequence(plan, None, "plan"))
     tree = model._require()
     index = tree.index
-    problems: list[Problem] = []
-    seen: dict[object, int] = {}
-    for p, a in enumerate(seq):
-        hashable = isinstance(a, str)
-        if not hashable or a not in index:
-            problems.append(Problem(p, a if isinstance(a, str) else repr(a), "unknown action"))
-            continue
-        if a in seen:
-            problems.append(Problem(p, a, "repeated", detail=f"first at position {seen[a]}"))
-            continue
-        seen[a] = p
+    problems, seen = scan_plan(seq, index)
     if len(seen) != tree.n:
         missing = [a for a in tree.names if a not in seen]
         problems = _explain_unknown(problems, missing)

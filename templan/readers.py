@@ -327,31 +327,61 @@ def _byte_lines(
 ) -> Iterator[tuple[int, bytes]]:
     """Yield ``(line number, raw line)``, reporting bytes read to `progress`.
 
-    A line longer than `limit` bytes is a :class:`DemoError` naming it (at
-    most ``limit + 1`` bytes of it are read); with `split`, it is yielded
-    in pieces of `limit` bytes instead, each with the line's number (for
-    the XML parser, which takes text in any pieces).
+    Lines end with LF, CR LF or a lone CR (old Mac files): each is yielded
+    with its own number, so that the limit and the numbers in messages
+    hold for files with CR line ends too.  A line longer than `limit`
+    bytes is a :class:`DemoError` naming it (at most about ``2 * limit``
+    bytes of it are read); with `split`, it is yielded in pieces of about
+    `limit` bytes instead, each with the line's number (for the XML
+    parser, which takes text in any pieces).
     """
     handle = _open_binary(path)
+    label = _label(path)
     try:
         pending = 0
         number = 1  # the line being read
         readline = handle.readline
         size = limit if split else limit + 1
+        head = b""  # the start of a line not ended yet (or a CR that may come before LF)
         try:
             for raw in iter(lambda: readline(size), b""):
-                if len(raw) > limit:
-                    raise _too_long(_label(path), number, limit)
                 if progress is not None:
                     pending += len(raw)
                     if pending >= _CHUNK:
                         progress(pending)
                         pending = 0
-                yield number, raw
+                if head:
+                    raw = head + raw
+                    head = b""
+                if b"\r" in raw:  # cut at every lone CR (a CR at the end waits for the next byte)
+                    start = 0
+                    end = len(raw) - 1
+                    cr = raw.find(b"\r")
+                    while 0 <= cr < end and raw[cr + 1] != 10:
+                        if cr + 1 - start > limit and not split:
+                            raise _too_long(label, number, limit)
+                        yield number, raw[start : cr + 1]
+                        number += 1
+                        start = cr + 1
+                        cr = raw.find(b"\r", start)
+                    if start:
+                        raw = raw[start:]
                 if raw[-1:] == b"\n":
+                    if len(raw) > limit and not split:
+                        raise _too_long(label, number, limit)
+                    yield number, raw
                     number += 1
+                    continue
+                head = raw  # the line goes on (or the file ends here)
+                if len(head) > limit:
+                    if not split:
+                        raise _too_long(label, number, limit)
+                    yield number, head[:limit]
+                    head = head[limit:]
+            if head:
+                yield number, head
         except (OSError, EOFError, zlib.error) as err:  # e.g. a truncated or corrupt .gz file
-            raise DemoError(f"{_label(path)}:{number}: cannot read the file: {err}") from None
+            raise DemoError(f"{label}:{number}: cannot read the file: {err}") from None
         if progress is not None and pending:
             progress(pending)
     finally:
@@ -384,12 +414,11 @@ def _decoded_lines(path: str, lines: Iterable[tuple[int, bytes]]) -> Iterator[tu
         if "\r" in text:
             body = text[:-1] if text.endswith("\n") else text
             body = body[:-1] if body.endswith("\r") else body
-            if "\r" in body:
-                parts = body.split("\r")
-                for k, part in enumerate(parts):
-                    yield number + extra + k, part + "\n"
-                extra += len(parts) - 1
-                continue
+            parts = body.split("\r")
+            for k, part in enumerate(parts):
+                yield number + extra + k, part + "\n"
+            extra += len(parts) - 1
+            continue
         yield number + extra, text
 
 
@@ -1836,10 +1865,13 @@ def iter_xes(
     in_trace = in_event = False
     depth = 0
     number = 0
+    blank: bool | str = ""  # nothing read yet ("") or only white space (True)
     # One pass over the parser's events, tracking the depth: <log> 1, <trace> 2,
     # <event> and trace attributes 3, event attributes 4 (deeper ones are ignored).
     try:
         for number, raw in _byte_lines(path, progress, _XML_PIECE, split=True):
+            if blank is not False:
+                blank = not raw.strip()
             try:
                 feed(raw)
             except ParseError:
@@ -1935,6 +1967,9 @@ def iter_xes(
                 depth -= 1
         parser.close()
     except ParseError as err:
+        if blank is not False:  # the parser's "no element found"
+            what = "it is empty" if blank == "" else "only white space"
+            raise DemoError(f"{label}: no events in the file ({what})") from None
         line, column = err.position
         message = str(err).split(":", 1)[0]
         raise DemoError(

@@ -1188,7 +1188,7 @@ class _Checker:
             seen: dict[str, Problem] = {}
             for p in found:
                 kind = _kind(p)
-                problems[kind] = problems.get(kind, 0) + 1
+                problems[kind] = problems.get(kind, 0) + p.count  # each repeat counts
                 if kind not in seen:
                     seen[kind] = p
             for kind, p in seen.items():

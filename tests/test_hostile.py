@@ -315,7 +315,7 @@ def test_text_with_cr_only_line_endings(tmp_path: Path) -> None:
     mixed.write_bytes(b"a b c\r\nb a c\rc b a\nx\r")
     assert read_text(str(mixed)).lines == [1, 2, 3, 4]
     path.write_bytes(b"a b c\rb a \xff\r")
-    with pytest.raises(DemoError, match=r"mac\.txt:1: not UTF-8"):
+    with pytest.raises(DemoError, match=r"mac\.txt:2: not UTF-8 text \(byte 0xff at column 5\)"):
         read_text(str(path))
     path.write_bytes(b"a b c\rb a c\rc b a\r")
     assert run("learn", str(path)).stdout == "{{a b} c}\n"

@@ -388,7 +388,7 @@ def test_xes_without_namespace_gzip_and_custom_keys(tmp_path: Path) -> None:
             {},
             r"e\.xes:3: not well-formed XML \(mismatched tag, column 10\)",
         ),
-        ("", {}, r"e\.xes:\d+: not well-formed XML \(no element found"),
+        ("", {}, r"e\.xes: no events in the file \(it is empty\)"),
         ("<foo/>\n", {}, r"e\.xes:1: not an XES log \(the root element is <foo>"),
         ("<log>\n</log>\n", {}, r"e\.xes: no traces in the log"),
         (

@@ -26,7 +26,7 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 from .._tree import CLOSE, LEAF, OPEN, Tree, U
-from ..check import PlanCheck, Problem, accepts_positions
+from ..check import PlanCheck, Problem, accepts_positions, scan_plan
 from ..errors import ModelFormatError, PlanError, UnknownActionError
 from ..learn import check_sequence
 
@@ -432,16 +432,7 @@ class RobustTEM:
         """
         seq = tuple(check_sequence(plan, None, "plan"))
         tree = self.core._require()
-        problems: list[Problem] = []
-        seen: dict[object, int] = {}
-        for p, a in enumerate(seq):
-            if not isinstance(a, str) or (a not in tree.index and a not in self._index):
-                problems.append(Problem(p, a if isinstance(a, str) else repr(a), "unknown action"))
-                continue
-            if a in seen:
-                problems.append(Problem(p, a, "repeated", detail=f"first at position {seen[a]}"))
-                continue
-            seen[a] = p
+        problems, seen = scan_plan(seq, tree.index.keys() | self._index.keys())
         for a in tree.names:
             if a not in seen:
                 problems.append(Problem(None, a, "missing"))

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 from .._intervals import build_tree, combine
 from .._tree import R, S, Tree, U
-from ..check import Problem
+from ..check import Problem, scan_plan
 from ..errors import DemoError, PlanError
 from ..learn import check_sequence
 from ._free import short
@@ -168,16 +168,7 @@ def check_prefix(model: TEM | RobustTEM, prefix: Sequence[str]) -> PrefixCheck:
 
 
 def _prefix_problems(seq: Sequence[object], known: dict[str, object]) -> list[Problem]:
-    problems = []
-    seen: dict[object, int] = {}
-    for p, a in enumerate(seq):
-        if not isinstance(a, str) or a not in known:
-            problems.append(Problem(p, a if isinstance(a, str) else repr(a), "unknown action"))
-        elif a in seen:
-            problems.append(Problem(p, a, "repeated", detail=f"first at position {seen[a]}"))
-        else:
-            seen[a] = p
-    return problems
+    return scan_plan(seq, known)[0]
 
 
 def _open_chain(tree: Tree, cur: int) -> tuple[str, ...]:
