@@ -446,7 +446,8 @@ class TEM:
             or the only one left) says "did you mean" it (in ``expected``),
             and ``str()`` then prints that action's "missing" problem no
             more: one typo, one line; the other missing actions share one
-            line.
+            line.  An action repeated (or an unknown one written) many
+            times is one problem at its first repeat, with ``count``.
 
         Examples
         --------
