@@ -14,7 +14,8 @@ import pytest
 from test_cli import run
 
 import templan.check
-from templan import DemoError, parse
+from templan import DemoError, DomainError, load_domain, parse
+from templan.draw import draw  # (`from templan import draw` rebinds templan.draw)
 from templan.readers import _byte_lines, read_text, read_xes
 from templan.robust import RobustTEM, check_prefix
 
@@ -150,3 +151,61 @@ def test_an_empty_xes_log_says_so(data: bytes, what: str, tmp_path: Path) -> Non
     path.write_bytes(b"<log>")
     with pytest.raises(DemoError, match=r"cut\.xes:1: not well-formed XML \(no element found"):
         read_xes(str(path))
+
+
+# -- domain files with thousands of unknown names -------------------------------------------------
+def test_a_domain_with_thousands_of_unknown_names_is_not_quadratic(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Every unknown name looked for a close one among every action (difflib): 1,000
+    actions each `after` a typo took 10.5 s CPU, 3,000 minutes."""
+    from templan.domain import load
+
+    calls = []
+    real = load.close_matches
+
+    def counting(*args: object, **kwargs: object) -> list[str]:
+        calls.append(1)
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(load, "close_matches", counting)
+    text = "actions:\n" + "".join(f"  act{i}: {{after: [actt{i}]}}\n" for i in range(1000))
+    with pytest.raises(DomainError) as info:
+        load_domain(text)
+    assert len(calls) <= 20
+    assert len(info.value.problems) == 1000
+    lines = str(info.value).splitlines()
+    assert lines[0] == (
+        "<string>:2:18: unknown action 'actt0' in after of 'act0' (did you mean 'act0' or "
+        "'act90' or 'act80'?)"
+    )
+    assert "did you mean" in lines[19]
+
+
+def test_did_you_mean_goes_to_the_problems_shown_in_file_order() -> None:
+    text = (
+        "model: '<pick plac>'\n"  # found last, shown first
+        "actions:\n  pick: {}\n  place: {after: [pik]}\n"
+    )
+    with pytest.raises(DomainError) as info:
+        load_domain(text)
+    assert str(info.value).splitlines() == [
+        "<string>:1:8: unknown action 'plac' in model (did you mean 'place'?)",
+        "<string>:1:8: model lacks 'place' (the model must have every action of 'actions')",
+        "<string>:4:19: unknown action 'pik' in after of 'place' (did you mean 'pick'?)",
+    ]
+
+
+# -- the Python API with wrong types -------------------------------------------------------------
+def test_draw_with_a_format_that_is_no_string_is_a_type_error() -> None:
+    """draw(model, format=5) was AttributeError: 'int' object has no attribute 'lower'."""
+    with pytest.raises(TypeError, match=r"format must be a str \(svg, png, .*\), not int"):
+        draw(parse("<a b>"), format=5)  # type: ignore[call-overload]
+    with pytest.raises(TypeError, match="not list"):
+        draw(parse("<a b>"), format=["svg"])  # type: ignore[call-overload]
+
+
+def test_robust_tem_of_no_model_is_a_type_error() -> None:
+    """RobustTEM(None) was AttributeError: 'NoneType' object has no attribute '_require'."""
+    with pytest.raises(TypeError, match=r"RobustTEM\(\) needs a templan\.TEM as its core, not str"):
+        RobustTEM("<a b>")  # type: ignore[arg-type]

@@ -25,6 +25,7 @@ from .._names import escape_invisible, invisible
 from .._names import rule as invisible_rule
 from .._numbers import decimal_digits
 from ..errors import (
+    _SHOWN_PROBLEMS,
     DomainError,
     InconsistentDomainError,
     NotationError,
@@ -140,19 +141,36 @@ def _join_path(segments: list[str | int], inner: bool = False) -> str:
     return "".join(out)
 
 
+#: Problems of a domain file that look for a close name ("did you mean"): those
+#: the message of the DomainError shows.
+_SUGGESTED = _SHOWN_PROBLEMS
+
+
 class _Problems:
     """Collects DomainErrors; raises them together."""
 
     def __init__(self, path: str | None):
         self.path = path
         self.items: list[DomainError] = []
+        #: A name and the known names, for "did you mean" on an item (looked up at the end).
+        self.suggest: dict[int, tuple[str, Any]] = {}
 
-    def add(self, at: _V | None, reason: str, *, action: str | None = None) -> None:
+    def add(
+        self,
+        at: _V | None,
+        reason: str,
+        *,
+        action: str | None = None,
+        suggest: tuple[str, Any] | None = None,
+    ) -> None:
+        """Record a problem; `suggest` is ``(name, known names)`` for a close name."""
         line = at.line if at is not None else None
         column = at.column if at is not None else None
         key = at.key if at is not None else None
         if line is None and key:
             reason = f"{key}: {reason}"
+        if suggest is not None:
+            self.suggest[len(self.items)] = suggest
         self.items.append(
             DomainError(
                 reason, path=self.path, line=line, column=column, action=action, key=key or None
@@ -160,9 +178,31 @@ class _Problems:
         )
 
     def raise_if_any(self) -> None:
+        """Raise every problem at once, in file order, with "did you mean" for the first ones.
+
+        Only the first :data:`_SUGGESTED` problems (those the message shows)
+        look for a close name: each look-up compares a name with every
+        known one, and thousands of unknown names in a file of thousands of
+        actions took minutes.
+        """
         if not self.items:
             return
-        items = sorted(self.items, key=lambda e: (e.line or 0, e.column or 0))
+        order = sorted(range(len(self.items)), key=lambda i: (
+            self.items[i].line or 0, self.items[i].column or 0))  # fmt: skip
+        items = [self.items[i] for i in order]
+        for k, i in enumerate(order[:_SUGGESTED]):
+            if i in self.suggest:
+                hint = _suggest(*self.suggest[i])
+                if hint:
+                    e = items[k]
+                    items[k] = DomainError(
+                        e.reason + hint,
+                        path=e.path,
+                        line=e.line,
+                        column=e.column,
+                        action=e.action,
+                        key=e.key,
+                    )
         first = items[0]
         raise DomainError(
             first.reason,
@@ -499,6 +539,12 @@ _KEY_ALIASES = {
 
 
 def _suggest(name: str, known: Any) -> str:
+    """`` (did you mean 'x'?)`` for `name`, or ``""``.
+
+    Each look-up compares `name` with every known name (difflib): call it
+    through ``_Problems.add(..., suggest=...)``, which looks up only the
+    problems a message shows.
+    """
     matches = close_matches(name, known)
     alias = _KEY_ALIASES.get(name.lower()) if isinstance(name, str) else None
     if not matches and alias is not None and alias in known:
@@ -724,15 +770,17 @@ def _costs(
         for first, fkv, row in _mapping(tv, problems, "transitions"):
             if first not in actions:
                 problems.add(
-                    fkv, f"unknown action {_q(first)} in transitions{_suggest(first, actions)}"
+                    fkv,
+                    f"unknown action {_q(first)} in transitions",
+                    suggest=(first, actions),
                 )
                 continue
             for then, skv, cell in _mapping(row, problems, f"transitions of {_q(first)}"):
                 if then not in actions:
                     problems.add(
                         skv,
-                        f"unknown action {_q(then)} in transitions of {_q(first)}"
-                        f"{_suggest(then, actions)}",
+                        f"unknown action {_q(then)} in transitions of {_q(first)}",
+                        suggest=(then, actions),
                     )
                     continue
                 transitions[(first, then)] = _number(
@@ -850,9 +898,9 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
             if other not in known:
                 problems.add(
                     item,
-                    f"unknown action {_q(other)} in after of {_q(aname)}"
-                    f"{_suggest(other, declared)}",
+                    f"unknown action {_q(other)} in after of {_q(aname)}",
                     action=aname,
+                    suggest=(other, declared),
                 )
             elif other == aname:
                 problems.add(item, f"action {_q(aname)} cannot come after itself", action=aname)
@@ -954,8 +1002,9 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
                         problems.add(
                             step,
                             f"unknown action {_q(step_name)} in demonstration {number} at position "
-                            f"{p}{_suggest(step_name, declared)}",
+                            f"{p}",
                             action=step_name,
+                            suggest=(step_name, declared),
                         )
                         ok = False
                         continue
@@ -1034,8 +1083,9 @@ def _build(top: _V | None, path: str | None, default_name: str, strict: bool) ->
                 if a not in known:
                     problems.add(
                         model_node,
-                        f"unknown action {_q(a)} in model{_suggest(a, declared)}",
+                        f"unknown action {_q(a)} in model",
                         action=a,
+                        suggest=(a, declared),
                     )
             lacking = [a for a in declared if a not in in_model]
             if lacking:

@@ -71,6 +71,10 @@ _WRITERS: dict[str, Callable[..., str | bytes]] = {
 
 def _format_for(path: str | os.PathLike[str] | None, format: str | None) -> str:
     if format is not None:
+        if not isinstance(format, str):
+            raise TypeError(
+                f"format must be a str ({', '.join(_WRITERS)}), not {type(format).__name__}"
+            )
         if format not in _WRITERS:
             hint = ""
             if format.lower() in ("jpg", "jpeg", "gif", "webp"):

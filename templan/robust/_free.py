@@ -186,6 +186,12 @@ class RobustTEM:
         optional: Mapping[str, Iterable[str] | None] | Iterable[str] | None = None,
         report: RobustReport | None = None,
     ):
+        from ..model import TEM
+
+        if not isinstance(core, TEM):
+            raise TypeError(
+                f"RobustTEM() needs a templan.TEM as its core, not {type(core).__name__}"
+            )
         tree = core._require()
         self.core = core
         self.report = report
