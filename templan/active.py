@@ -42,7 +42,7 @@ import sys
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import IO, TYPE_CHECKING, Any
 
-from ._tree import CLOSE, LEAF, OPEN, R, S, Tree, U
+from ._tree import LEAF, R, S, Tree, U
 from .errors import DemoError, TemplanError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -2440,8 +2440,8 @@ class TeachingSession:
     def _forced_walk(self, witness: _Witness) -> tuple[str, ...] | None:
         """A valid plan of `witness`'s cover that the model rejects, uniform among them, or None.
 
-        Drawn from the models of :func:`_forced` (made from the model's own
-        tree by :func:`_forced_of`, without learning the cover); of two, one
+        Drawn from the models of :func:`_forced_of` (made from the model's own
+        tree, without learning the cover); of two, one
         is chosen with weight its number of valid plans.
         """
         domain = self._domain
@@ -3452,64 +3452,9 @@ def _with_model(domain: Domain, model: TEM) -> Domain:
     return with_model(domain, model)
 
 
-def _forced(cover: TEM, witness: _Witness) -> list[TEM]:
-    """Models whose plans, together, are exactly the plans of `cover` that the model
-    before it rejects (disjoint, each a model of its own).
-
-    A cutting of an s-group (``"A"``): `cover` with its new r-group forced to
-    run backwards (an s-group, reversed); the s-group it cuts keeps its order
-    whichever way the groups above run.  A run of an r-group's children made
-    a group (``"B"``): the run reads with the r-group in a model plan, so its
-    new plans are the r-group forwards with the run backwards, and the
-    r-group backwards with the run forwards: two models, each with both
-    fixed (forcing only the run, the r-group backwards would read it
-    backwards too, a plan of the model).
-    """
-    from .notation import parse
-
-    tree = cover._require()
-    lo, hi = witness.blocks[0][0], witness.blocks[-1][1]
-    target = -1
-    for v in tree.preorder:
-        if tree.start[v] == lo and tree.end[v] == hi and tree.kind[v] == R:
-            target = v
-    assert target >= 0
-    parent = tree.parent[target] if witness.cand[0] == "B" else -1
-    assert parent < 0 or tree.kind[parent] == R
-    ways = [(True, -1)] if parent < 0 else [(True, False), (False, True)]
-    names, kind, children = tree.names, tree.kind, tree.children
-    out_models = []
-    for back, parent_back in ways:
-        out: list[str] = []
-        stack: list[int | str] = [tree.root]
-        while stack:
-            x = stack.pop()
-            if isinstance(x, str):
-                out.append(x)
-                continue
-            if kind[x] == LEAF:
-                out.append(names[x])
-                continue
-            kids = children[x]
-            assert kids is not None
-            if x == target or x == parent:
-                out.append("<")
-                stack.append(">")
-                # reversed order: the first child comes off the stack last
-                backwards = back if x == target else parent_back
-                stack.extend(kids if backwards else reversed(kids))
-            else:
-                out.append(OPEN[kind[x]])
-                stack.append(CLOSE[kind[x]])
-                stack.extend(reversed(kids))
-        text = " ".join(out).replace("< ", "<").replace("{ ", "{").replace("[ ", "[")
-        text = text.replace(" >", ">").replace(" }", "}").replace(" ]", "]")
-        out_models.append(parse(text))
-    return out_models
-
-
 def _forced_of(tree: Tree, cand: _Candidate) -> list[TEM]:
-    """:func:`_forced` of the cover of `cand`, made from the model's own `tree`.
+    """Models whose plans, together, are exactly the plans of `cand`'s cover that
+    the model rejects (disjoint), made from the model's own `tree`.
 
     The cover's plans outside the model are the model's with the group's
     children in one order (or, for a run of an r-group's children, ``"B"``,
@@ -3520,9 +3465,13 @@ def _forced_of(tree: Tree, cand: _Candidate) -> list[TEM]:
     reversed, or all of them reversed but the run.  So each forced model is
     the model with that one group's children reordered and the group an
     s-group (merged into its parent when that is an s-group too), numbered
-    as parsing the notation of :func:`_forced`'s model numbers it: the same
-    tree (``tests/test_active.py``), without learning the cover and without
-    printing and parsing.  O(n) per model.
+    as parsing that model's notation numbers it (``tests/test_active.py``
+    compares the trees with a reference that learns the cover, prints the
+    model and parses it), without learning the cover.  O(n) per model.
+
+    A run of an r-group's children needs both models: forcing only the run
+    backwards, the r-group backwards would read it forwards again, a plan of
+    the model.
     """
     from .model import TEM
     from .notation import _build

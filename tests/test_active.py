@@ -11,6 +11,7 @@ import random
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import pytest
 from hypothesis import given, settings
@@ -19,6 +20,7 @@ from hypothesis import strategies as st
 import templan
 from templan import TEM, DemoError, TemplanError, learn, parse
 from templan._reference import ref_text
+from templan._tree import CLOSE, LEAF, OPEN, R
 from templan.active import (
     Conflict,
     DemoRequest,
@@ -1561,12 +1563,68 @@ def test_lazy_order_asks_fewer_questions(monkeypatch: pytest.MonkeyPatch) -> Non
     assert session_questions() == 19
 
 
+def _forced_by_parsing(cover: TEM, witness: Any) -> list[TEM]:
+    """Reference for ``templan.active._forced_of`` (the library once made the forced
+    models this way): models whose plans, together, are exactly the plans of `cover` that the model
+    before it rejects (disjoint, each a model of its own).
+
+    A cutting of an s-group (``"A"``): `cover` with its new r-group forced to
+    run backwards (an s-group, reversed); the s-group it cuts keeps its order
+    whichever way the groups above run.  A run of an r-group's children made
+    a group (``"B"``): the run reads with the r-group in a model plan, so its
+    new plans are the r-group forwards with the run backwards, and the
+    r-group backwards with the run forwards: two models, each with both
+    fixed (forcing only the run, the r-group backwards would read it
+    backwards too, a plan of the model).
+    """
+
+    tree = cover._require()
+    lo, hi = witness.blocks[0][0], witness.blocks[-1][1]
+    target = -1
+    for v in tree.preorder:
+        if tree.start[v] == lo and tree.end[v] == hi and tree.kind[v] == R:
+            target = v
+    assert target >= 0
+    parent = tree.parent[target] if witness.cand[0] == "B" else -1
+    assert parent < 0 or tree.kind[parent] == R
+    ways = [(True, -1)] if parent < 0 else [(True, False), (False, True)]
+    names, kind, children = tree.names, tree.kind, tree.children
+    out_models = []
+    for back, parent_back in ways:
+        out: list[str] = []
+        stack: list[int | str] = [tree.root]
+        while stack:
+            x = stack.pop()
+            if isinstance(x, str):
+                out.append(x)
+                continue
+            if kind[x] == LEAF:
+                out.append(names[x])
+                continue
+            kids = children[x]
+            assert kids is not None
+            if x == target or x == parent:
+                out.append("<")
+                stack.append(">")
+                # reversed order: the first child comes off the stack last
+                backwards = back if x == target else parent_back
+                stack.extend(kids if backwards else reversed(kids))
+            else:
+                out.append(OPEN[kind[x]])
+                stack.append(CLOSE[kind[x]])
+                stack.extend(reversed(kids))
+        text = " ".join(out).replace("< ", "<").replace("{ ", "{").replace("[ ", "[")
+        text = text.replace(" >", ">").replace(" }", "}").replace(" ]", "]")
+        out_models.append(parse(text))
+    return out_models
+
+
 def test_the_forced_models_made_from_the_models_tree_are_those_of_the_cover() -> None:
     """``_forced_of`` builds, from the model's own tree and without learning the cover,
-    the same trees as ``_forced`` makes by printing the cover and parsing it (same
+    the same trees as ``_forced_by_parsing`` makes by printing the cover and parsing it (same
     numbering of actions and groups), for cuttings and r-group runs of random models;
     and their plans are exactly the cover's plans that the model rejects, none twice."""
-    from templan.active import _candidates, _forced, _forced_of, _witness
+    from templan.active import _candidates, _forced_of, _witness
 
     rng = random.Random(23)
     checked = {"A": 0, "B": 0}
@@ -1582,7 +1640,7 @@ def test_the_forced_models_made_from_the_models_tree_are_those_of_the_cover() ->
             witness = _witness(tree, tree, cand)
             cover = model.copy()
             cover.add(tuple(tree.names[i] for i in witness.order(n)))
-            direct, made = _forced_of(tree, cand), _forced(cover, witness)
+            direct, made = _forced_of(tree, cand), _forced_by_parsing(cover, witness)
             assert len(direct) == len(made) == (2 if cand[0] == "B" else 1)
             for got, want in zip(direct, made):
                 g, w = got._require(), want._require()

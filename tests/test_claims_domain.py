@@ -519,12 +519,13 @@ def test_sessions_with_a_domain_keep_the_preconditions_and_end_at_the_valid_plan
 
 
 def test_the_new_plans_of_a_run_of_an_r_groups_children() -> None:
-    """Regression (2026-12-18): `_forced` of a cover that makes a run of an r-group's
-    children a group of its own forced only the run backwards, and with the r-group
-    backwards that reads as the model does; its models' plans are exactly the cover's
-    plans the model rejects (checked for every candidate of random models)."""
+    """Regression (2026-12-18): the forced models (`_forced_of`) of a cover that makes a
+    run of an r-group's children a group of its own forced only the run backwards, and
+    with the r-group backwards that reads as the model does; its models' plans are
+    exactly the cover's plans the model rejects (checked for every candidate of random
+    models)."""
     from templan import parse
-    from templan.active import _candidates, _forced, _witness
+    from templan.active import _candidates, _forced_of, _witness
 
     rng = random.Random(21)
     kinds = collections.Counter()
@@ -537,7 +538,7 @@ def test_the_new_plans_of_a_run_of_an_r_groups_children() -> None:
             witness = _witness(tree, tree, cand)
             cover = model.copy()
             cover.add(tuple(tree.names[i] for i in witness.order(tree.n)))
-            got = [p for m in _forced(cover, witness) for p in m.plans()]
+            got = [p for m in _forced_of(tree, cand) for p in m.plans()]
             new = {p for p in cover.plans() if not model.accepts(p)}
             assert len(got) == len(set(got)) and set(got) == new, (str(model), cand)
             kinds[cand[0]] += 1
